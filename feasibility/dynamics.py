@@ -99,7 +99,7 @@ class Dynamics:
                     shutil.rmtree(out_dir)
                 tmp.rename(out_dir)
                 log.info("generated casadi functions for %s in %.2f s", robot.name, time.perf_counter() - start)
-        funcs = {name: ca.Function.deserialize((out_dir / f"{name}.casadi").read_text()) for name in _NAMES}
+            funcs = {name: ca.Function.deserialize((out_dir / f"{name}.casadi").read_text()) for name in _NAMES}
         n = robot.n
         v = ca.SX.sym("v", n)
         damping = ca.DM(np.asarray(robot.damping))
