@@ -1,0 +1,170 @@
+"""Sphinx configuration of the ptc-feasibility documentation.
+
+Build the pages with::
+
+    sphinx-build -W --keep-going -b html docs docs/_build/html
+    sphinx-build -W -b doctest docs docs/_build/doctest
+
+At the start of an HTML build this file
+
+* runs the example scripts of ``docs/examples/`` whose figures under
+  ``docs/_static/examples/`` are missing or older than the script (set
+  ``FEASIBILITY_DOCS_RUN_EXAMPLES=always`` to run them all, ``never`` to skip
+  them); a failing example is a build warning, so ``-W`` fails the build;
+* writes the reproduction table from the committed reports under
+  ``reports/`` (see ``docs/reproduction_table.py``).
+
+The pages render offline: MathJax is served from ``_static/mathjax`` by the
+``sphinx-mathjax-offline`` extension. Cross-references to the Python, NumPy,
+SciPy and casadi documentation (intersphinx) need their inventories from the
+network, so they are enabled only when ``FEASIBILITY_DOCS_INTERSPHINX=1``.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+ROOT = DOCS.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(DOCS))
+
+import feasibility  # noqa: E402
+
+# -- Project information -------------------------------------------------------
+project = "ptc-feasibility"
+author = "ptc-feasibility contributors"
+copyright = "2025, ptc-feasibility contributors"
+release = feasibility.__version__
+version = ".".join(release.split(".")[:2])
+
+# -- General configuration -----------------------------------------------------
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "numpydoc",
+    "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",
+    "sphinx.ext.doctest",
+    "sphinx.ext.viewcode",
+]
+
+INTERSPHINX = os.environ.get("FEASIBILITY_DOCS_INTERSPHINX", "") == "1"
+if INTERSPHINX:
+    extensions.append("sphinx.ext.intersphinx")
+    intersphinx_mapping = {
+        "python": ("https://docs.python.org/3", None),
+        "numpy": ("https://numpy.org/doc/stable", None),
+        "scipy": ("https://docs.scipy.org/doc/scipy", None),
+        "casadi": ("https://web.casadi.org/python-api", None),
+    }
+
+templates_path = ["_templates"]
+exclude_patterns = ["_build", "_templates", "_generated", "examples", "README-docs-section.md"]
+source_suffix = {".rst": "restructuredtext"}
+root_doc = "index"
+language = "en"
+
+# -- autodoc / autosummary / numpydoc -------------------------------------------
+autosummary_generate = True
+autosummary_imported_members = False
+autodoc_member_order = "bysource"
+autodoc_typehints = "signature"
+autodoc_preserve_defaults = True
+autodoc_inherit_docstrings = True
+
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_attributes_as_param_list = True
+numpydoc_xref_param_type = False
+
+# -- math ----------------------------------------------------------------------
+# Macros of the paper that MathJax's default TeX packages lack.
+mathjax3_config = {
+    "tex": {
+        "macros": {
+            "llbracket": "[\\![",
+            "rrbracket": "]\\!]",
+            "R": "\\mathbb{R}",
+            "N": "\\mathbb{N}",
+        }
+    }
+}
+
+# -- doctest -------------------------------------------------------------------
+doctest_global_setup = """
+import numpy as np
+np.set_printoptions(precision=6, suppress=True)
+"""
+
+# -- HTML ----------------------------------------------------------------------
+html_theme = "alabaster"
+html_static_path = ["_static"]
+html_title = f"ptc-feasibility {release}"
+html_theme_options = {
+    "description": "Feasibility of prescribed-time control of Euler-Lagrange systems under SIT constraints",
+    "fixed_sidebar": True,
+    "page_width": "1100px",
+    "sidebar_width": "250px",
+}
+html_sidebars = {"**": ["about.html", "navigation.html", "relations.html", "searchbox.html"]}
+
+
+# -- build-time generation ------------------------------------------------------
+EXAMPLES = DOCS / "examples"
+EXAMPLE_OUT = DOCS / "_static" / "examples"
+
+
+def _stale(script: Path) -> bool:
+    """Whether the figures of ``script`` are missing or older than it."""
+    figures = sorted(EXAMPLE_OUT.glob(f"{script.stem}*.png"))
+    if not figures:
+        return True
+    newest_input = max(script.stat().st_mtime, *(p.stat().st_mtime for p in (ROOT / "feasibility").glob("*.py")))
+    return min(p.stat().st_mtime for p in figures) < newest_input
+
+
+def run_examples(app) -> None:  # noqa: ANN001
+    """Run the example scripts whose figures are stale (HTML builds only)."""
+    from sphinx.util import logging
+
+    log = logging.getLogger(__name__)
+    if app.builder.format != "html":
+        return
+    mode = os.environ.get("FEASIBILITY_DOCS_RUN_EXAMPLES", "stale")
+    if mode == "never":
+        log.info("examples: not run (FEASIBILITY_DOCS_RUN_EXAMPLES=never)")
+        return
+    EXAMPLE_OUT.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    for script in sorted(EXAMPLES.glob("*.py")):
+        if mode != "always" and not _stale(script):
+            continue
+        start = time.perf_counter()
+        proc = subprocess.run(
+            [sys.executable, str(script), str(EXAMPLE_OUT)], cwd=ROOT, env=env, capture_output=True, text=True
+        )
+        if proc.returncode != 0:
+            tail = "\n".join(proc.stderr.strip().splitlines()[-20:])
+            log.warning(f"example {script.name} failed (exit {proc.returncode}):\n{tail}")
+        else:
+            (EXAMPLE_OUT / f"{script.stem}.txt").write_text(proc.stdout)
+            log.info(f"example {script.name} ran in {time.perf_counter() - start:.1f} s")
+
+
+def write_reproduction(app) -> None:  # noqa: ANN001
+    """Write ``_generated/reproduction_table.inc`` from ``reports/``."""
+    import reproduction_table
+
+    reproduction_table.write(ROOT / "reports", DOCS / "_generated" / "reproduction_table.inc")
+
+
+def setup(app):  # noqa: ANN001, ANN201
+    app.connect("builder-inited", write_reproduction)
+    app.connect("builder-inited", run_examples)
+    app.add_css_file("custom.css")
+    return {"parallel_read_safe": True}
