@@ -1,0 +1,556 @@
+"""Audit of the paper's Table II (``tab:ptcuel_feasible_metrics``).
+
+For each prescribed time the table prints a radius :math:`\\lVert q(t_0) -
+q^*\\rVert`, a minimum control authority :math:`u_{\\min}` and a maximum
+disturbance :math:`\\bar d`, for :math:`q^* = 0` and :math:`\\dot q(t_0) = 0`.
+This module recomputes the three numbers from Theorem 1 under the formula as
+printed (the *primary reading*) and under a fixed, declared list of
+alternative readings, and gives a verdict per number:
+
+* ``"reproduced"``: the primary reading rounds to the printed value (within
+  half a unit of its last printed digit);
+* ``"reproduced under alternative reading X"``: reading X does;
+* ``"not reproduced"``: no reading does; the verdict gives the nearest value
+  and the reading that gives it.
+
+The readings are chosen from what the paper itself says, before looking at
+any output, and no constant is fitted: every reading is a combination of
+
+``sigma``
+    ``"lower"``: :math:`\\sigma = \\underline\\sigma` (the largest viable set) or
+    ``"mid"``: the midpoint of :math:`[\\underline\\sigma, \\bar\\sigma)` ("a given
+    :math:`\\sigma` in the range", Theorem 1).
+``nu``
+    ``"box"``: :math:`\\nu_q^+ = \\lVert\\nu_q^+\\rVert` in :math:`\\eta` as printed, or
+    ``"text"``: Section V-A's ":math:`\\nu_q^+ = \\sqrt n\\lVert q\\rVert/T`" with
+    :math:`\\lVert q\\rVert` the radius of the region (for :math:`u_{\\min}`, and
+    for the radius by solving the viable-set inequality with that
+    :math:`\\eta`, a quadratic in the radius).
+``over`` (:math:`u_{\\min}, \\bar d` only)
+    where eq. ``ptcuel_edd_max``'s maximum is taken: ``"S_rest"``
+    (:math:`\\mathcal S \\cap \\{\\dot q(t_0) = 0\\}`, the table's setting; primary),
+    ``"S"`` (all of :math:`\\mathcal S`, velocities in the box, the equation
+    alone) or ``"paper_radius"`` (the ball of the radius printed in the table,
+    at rest).
+``cap`` (radius only)
+    ``True``: the ball must also lie in the position box (primary);
+    ``False``: the norm inequality alone.
+``constants``
+    ``"derived"`` or ``"printed"`` TBG constants (they differ only in
+    :math:`k_1`, which none of the three numbers uses, so both give the same
+    values; kept to show it).
+
+:math:`\\bar d = u^* - u_{\\min}` in every reading, as the Appendix derives it.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from .box import ConstraintBox
+from .conditions import (
+    SystemBounds,
+    eta,
+    nu_plus,
+    reference_point,
+    sigma_range,
+    u_star,
+)
+from .errors import InfeasibleError, InputError
+from .paper import TABLE2, PaperNumber, Table2PaperRow
+from .tbg import tbg_constants
+
+__all__ = [
+    "Reading",
+    "RADIUS_READINGS",
+    "AUTHORITY_READINGS",
+    "Verdict",
+    "Table2Row",
+    "HeaderCheck",
+    "table2_header",
+    "table2_rows",
+    "evaluate",
+    "inconsistencies",
+]
+
+log = logging.getLogger(__name__)
+
+REPRODUCED = "reproduced"
+ALTERNATIVE = "reproduced under alternative reading"
+NOT_REPRODUCED = "not reproduced"
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One way of reading the formulas behind Table II.
+
+    Attributes
+    ----------
+    sigma
+        ``"lower"`` or ``"mid"``.
+    nu
+        ``"box"`` or ``"text"``.
+    over
+        ``"S_rest"``, ``"S"`` or ``"paper_radius"`` (for :math:`u_{\\min}, \\bar d`);
+        ``""`` for the radius.
+    cap
+        Whether the radius is capped by the position box (radius only).
+    constants
+        ``"derived"`` or ``"printed"``.
+    """
+
+    sigma: str = "lower"
+    nu: str = "box"
+    over: str = ""
+    cap: bool = True
+    constants: str = "derived"
+
+    @property
+    def name(self) -> str:
+        """Short identifier, e.g. ``"sigma=lower,nu=box,over=S_rest,constants=derived"``."""
+        parts = [f"sigma={self.sigma}", f"nu={self.nu}"]
+        parts.append(f"over={self.over}" if self.over else f"cap={'box' if self.cap else 'none'}")
+        parts.append(f"constants={self.constants}")
+        return ",".join(parts)
+
+    def describe(self) -> str:
+        """One sentence saying what the reading does."""
+        s = {"lower": "sigma = sigma_lower", "mid": "sigma = midpoint of [sigma_lower, sigma_upper)"}[self.sigma]
+        v = {"box": "nu_q^+ = ||nu_q^+|| in eta (as printed)",
+             "text": "nu = sqrt(n) r / T in eta (Section V-A)"}[self.nu]
+        if self.over:
+            o = {"S_rest": "max of e_dd over S at rest (Table II setting)",
+                 "S": "max of e_dd over all of S (eq. ptcuel_edd_max alone)",
+                 "paper_radius": "e_dd at the printed radius, at rest"}[self.over]
+        else:
+            o = "radius capped by the position box" if self.cap else "radius from the norm inequality alone"
+        return f"{s}; {v}; {o}; {self.constants} TBG constants"
+
+
+PRIMARY_RADIUS = Reading(sigma="lower", nu="box", cap=True, constants="derived")
+PRIMARY_AUTHORITY = Reading(sigma="lower", nu="box", over="S_rest", constants="derived")
+
+#: Radius readings, primary first.
+RADIUS_READINGS: tuple[Reading, ...] = (PRIMARY_RADIUS,) + tuple(
+    r for r in (
+        Reading(sigma=s, nu=v, cap=c, constants=k)
+        for s, v, c, k in itertools.product(("lower", "mid"), ("box", "text"), (True, False), ("derived", "printed"))
+    ) if r != PRIMARY_RADIUS
+)
+
+#: Readings for u_min and d_bar, primary first.
+AUTHORITY_READINGS: tuple[Reading, ...] = (PRIMARY_AUTHORITY,) + tuple(
+    r for r in (
+        Reading(sigma=s, nu=v, over=o, constants=k)
+        for s, v, o, k in itertools.product(("lower", "mid"), ("box", "text"), ("S_rest", "S", "paper_radius"),
+                                            ("derived", "printed"))
+    ) if r != PRIMARY_AUTHORITY
+)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Verdict on one printed number.
+
+    Attributes
+    ----------
+    status
+        ``"reproduced"``, ``"reproduced under alternative reading"`` or ``"not reproduced"``.
+    paper
+        The printed number.
+    value
+        The primary reading's value.
+    reading
+        The reading that reproduces it (primary or alternative), or ``None``.
+    nearest_value, nearest_reading
+        The value closest to the printed one over all readings, and its reading.
+    readings_tried
+        How many readings were evaluated.
+    note
+        Why it is not reproduced, where known.
+    """
+
+    status: str
+    paper: PaperNumber
+    value: float | None
+    reading: Reading | None
+    nearest_value: float | None
+    nearest_reading: Reading | None
+    readings_tried: int
+    note: str = ""
+
+    def __str__(self) -> str:
+        if self.status == REPRODUCED:
+            return REPRODUCED
+        if self.status == ALTERNATIVE:
+            return f"{ALTERNATIVE} {self.reading.name}"  # type: ignore[union-attr]
+        near = "no reading gives a value" if self.nearest_value is None else (
+            f"nearest {self.nearest_value:.4g} under {self.nearest_reading.name}")  # type: ignore[union-attr]
+        return f"{NOT_REPRODUCED} ({near})"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary."""
+        return {
+            "status": self.status,
+            "text": str(self),
+            "paper": self.paper.value,
+            "tolerance": self.paper.tolerance,
+            "value": self.value,
+            "reading": None if self.reading is None else self.reading.name,
+            "nearest_value": self.nearest_value,
+            "nearest_reading": None if self.nearest_reading is None else self.nearest_reading.name,
+            "readings_tried": self.readings_tried,
+            "note": self.note,
+        }
+
+
+@dataclass(frozen=True)
+class Table2Row:
+    """One prescribed time of Table II, recomputed.
+
+    Attributes
+    ----------
+    robot
+        Robot name.
+    T_s
+        Prescribed time [s].
+    radius_deg, u_min_Nm, d_bar_Nm
+        Values under the primary readings (``None`` when Theorem 1 fails, see ``notes``).
+    paper
+        The printed column, or ``None`` for a prescribed time the paper does not list.
+    verdicts
+        ``{"radius_deg": Verdict, "u_min_Nm": Verdict, "d_bar_Nm": Verdict}`` (empty without a paper column).
+    reading
+        Primary readings used, ``{"radius_deg": name, "u_min_Nm": name, "d_bar_Nm": name}``.
+    alternatives
+        Every reading's value, ``{quantity: ((reading name, value or None), ...)}``.
+    diagnostics
+        Derived facts about the printed column (not verdicts): the sigma the
+        printed radius would need under the primary reading, the printed
+        radius over T^2, and the printed u_min + d_bar against u*.
+    notes
+        Conditions that failed, if any.
+    """
+
+    robot: str
+    T_s: float
+    radius_deg: float | None
+    u_min_Nm: float | None
+    d_bar_Nm: float | None
+    paper: Table2PaperRow | None
+    verdicts: dict[str, Verdict]
+    reading: dict[str, str]
+    alternatives: dict[str, tuple[tuple[str, float | None], ...]] = field(repr=False, default_factory=dict)
+    diagnostics: dict[str, Any] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{T_s, radius_deg, u_min_Nm, d_bar_Nm, paper: {...}, verdict: {...}}`` plus reading, details and diagnostics."""
+        paper = None if self.paper is None else {
+            "radius_deg": self.paper.radius_deg.value,
+            "u_min_Nm": self.paper.u_min_Nm.value,
+            "d_bar_Nm": self.paper.d_bar_Nm.value,
+        }
+        return {
+            "T_s": self.T_s,
+            "radius_deg": self.radius_deg,
+            "u_min_Nm": self.u_min_Nm,
+            "d_bar_Nm": self.d_bar_Nm,
+            "paper": paper,
+            "verdict": {k: str(v) for k, v in self.verdicts.items()},
+            "reading": dict(self.reading),
+            "details": {k: v.to_dict() for k, v in self.verdicts.items()},
+            "alternatives": {k: [[name, val] for name, val in vals] for k, vals in self.alternatives.items()},
+            "diagnostics": dict(self.diagnostics),
+            "notes": list(self.notes),
+        }
+
+
+@dataclass(frozen=True)
+class HeaderCheck:
+    """Table II's header values against the box.
+
+    Attributes
+    ----------
+    u_star_Nm, nu_plus_rad_s
+        Computed :math:`u^* = \\min(\\lVert u^-\\rVert_2, \\lVert u^+\\rVert_2)` and :math:`\\lVert\\nu_q^+\\rVert_2`.
+    paper_u_star, paper_nu_plus
+        Printed values.
+    u_star_verdict, nu_plus_verdict
+        ``"reproduced"`` or ``"not reproduced"``.
+    """
+
+    u_star_Nm: float
+    nu_plus_rad_s: float
+    paper_u_star: PaperNumber | None
+    paper_nu_plus: PaperNumber | None
+    u_star_verdict: str | None
+    nu_plus_verdict: str | None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary."""
+        return {
+            "u_star_Nm": self.u_star_Nm, "nu_plus_rad_s": self.nu_plus_rad_s,
+            "paper": {"u_star_Nm": None if self.paper_u_star is None else self.paper_u_star.value,
+                      "nu_plus_rad_s": None if self.paper_nu_plus is None else self.paper_nu_plus.value},
+            "verdict": {"u_star_Nm": self.u_star_verdict, "nu_plus_rad_s": self.nu_plus_verdict},
+        }
+
+
+def _paper_key(robot_name: str) -> str | None:
+    key = robot_name.lower().replace("_", "").replace(" ", "")
+    return {"r2": "r2", "r2-rods": "r2", "iiwa14": "iiwa14", "iiwa": "iiwa14"}.get(key)
+
+
+def table2_header(robot_name: str, box: ConstraintBox) -> HeaderCheck:
+    """:math:`u^*` and :math:`\\nu_q^+` for the box, with verdicts against Table II's header."""
+    us, nu = u_star(box), nu_plus(box)
+    key = _paper_key(robot_name)
+    tab = TABLE2.get(key) if key else None
+    if tab is None:
+        return HeaderCheck(us, nu, None, None, None, None)
+    v = lambda pn, x: REPRODUCED if pn.matches(x) else NOT_REPRODUCED  # noqa: E731
+    return HeaderCheck(us, nu, tab.u_star_Nm, tab.nu_plus_rad_s, v(tab.u_star_Nm, us), v(tab.nu_plus_rad_s, nu))
+
+
+# ---------------------------------------------------------------------------
+# Evaluating one reading
+# ---------------------------------------------------------------------------
+
+
+def _radius_text_nu(bounds: SystemBounds, n: int, T: float, sigma: float, k3: float, us: float) -> float | None:
+    # M k3 r / T^2 + C n r^2 / T^2 + F sqrt(n) r / T + sigma M sqrt(n) r / T + G = u*
+    A = bounds.C_max * n / T**2
+    B = bounds.M_max * k3 / T**2 + bounds.F_max * math.sqrt(n) / T + sigma * bounds.M_max * math.sqrt(n) / T
+    C0 = bounds.G_max - us
+    if C0 >= 0.0:
+        return None
+    if A == 0.0:
+        return -C0 / B
+    return (-B + math.sqrt(B * B - 4.0 * A * C0)) / (2.0 * A)
+
+
+def evaluate(bounds: SystemBounds, box: ConstraintBox, T_s: float, reading: Reading, *,
+             paper_radius_rad: float | None = None, q_star: Any = None) -> dict[str, float | None]:
+    """The radius [rad], :math:`u_{\\min}` and :math:`\\bar d` [N m] under one reading.
+
+    Returns ``{"radius_rad": ..., "u_min_Nm": ..., "d_bar_Nm": ...}``; a value is
+    ``None`` when the reading has no value (an empty :math:`\\sigma` range, or
+    ``over="paper_radius"`` without a printed radius). Raises nothing for
+    infeasible data: the audit reports it.
+    """
+    k = tbg_constants(reading.constants)
+    q = reference_point(box, q_star)
+    T = float(T_s)
+    us = u_star(box)
+    nuB = nu_plus(box)
+    n = box.n
+    out: dict[str, float | None] = {"radius_rad": None, "u_min_Nm": None, "d_bar_Nm": None}
+    sr = sigma_range(bounds, box, T, q, k, us, check=False)
+    if sr.is_empty:
+        return out
+    sigma = sr.lower if reading.sigma == "lower" else sr.mid
+    a_q, a_v = k.k3 / T**2, k.k4 / T
+    r_box = float(np.min(np.minimum(box.theta_max - q, box.theta_min * -1.0 + q)))
+    D_q = float(np.linalg.norm(np.maximum(box.theta_max - q, q - box.theta_min)))
+    D_v = float(np.linalg.norm(np.maximum(box.nu_max, -box.nu_min)))
+    eta_box = eta(bounds, box, sigma)
+    c = (us - eta_box) / bounds.M_max
+    # radius
+    if not reading.over:
+        if reading.nu == "box":
+            r = T**2 * c / k.k3 if c > 0 else None
+        else:
+            r = _radius_text_nu(bounds, n, T, sigma, k.k3, us)
+        if r is not None and reading.cap:
+            r = min(r, r_box)
+        out["radius_rad"] = r
+        return out
+    if c <= 0:
+        return out
+    # u_min and d_bar
+    if reading.over == "S_rest":
+        e_dd = min(c, a_q * D_q)
+        r_eval = e_dd / a_q
+    elif reading.over == "S":
+        e_dd = min(c, a_q * D_q + a_v * D_v)
+        r_eval = min(c / a_q, D_q)
+    elif reading.over == "paper_radius":
+        if paper_radius_rad is None:
+            return out
+        r_eval = float(paper_radius_rad)
+        e_dd = a_q * r_eval
+    else:
+        raise InputError("reading.over", reading.over, 'use "S_rest", "S" or "paper_radius"')
+    nu_eta = nuB if reading.nu == "box" else math.sqrt(n) * r_eval / T
+    e_u = eta(bounds, box, sigma, nu_rad_s=nu_eta)
+    u_min = e_u + bounds.M_max * e_dd
+    out["u_min_Nm"] = u_min
+    out["d_bar_Nm"] = us - u_min
+    return out
+
+
+def _verdict(paper: PaperNumber, values: Sequence[tuple[Reading, float | None]], note: str) -> Verdict:
+    primary_reading, primary = values[0]
+    tried = len(values)
+    if primary is not None and paper.matches(primary):
+        return Verdict(REPRODUCED, paper, primary, primary_reading, primary, primary_reading, tried, note)
+    for rd, val in values[1:]:
+        if val is not None and paper.matches(val):
+            return Verdict(ALTERNATIVE, paper, primary, rd, val, rd, tried, note)
+    finite = [(abs(v - paper.value), rd, v) for rd, v in values if v is not None]
+    if finite:
+        _, rd, v = min(finite, key=lambda t: t[0])
+        return Verdict(NOT_REPRODUCED, paper, primary, None, v, rd, tried, note)
+    return Verdict(NOT_REPRODUCED, paper, primary, None, None, None, tried, note)
+
+
+def _to_deg(x: float | None) -> float | None:
+    return None if x is None else math.degrees(x)
+
+
+def table2_rows(robot_name: str, bounds: SystemBounds, box: ConstraintBox,
+                T_values: Sequence[float] | None = None, q_star: Any = None) -> list[Table2Row]:
+    """Table II recomputed for one robot.
+
+    Parameters
+    ----------
+    robot_name
+        ``"r2"`` or ``"iiwa14"`` for the paper's rows (any other name gives rows without verdicts).
+    bounds
+        System bounds (:class:`~feasibility.conditions.SystemBounds`).
+    box
+        Constraint box (Table II's is ``paper_box(robot, None, n)``).
+    T_values
+        Prescribed times [s]; default the paper's three for the robot.
+    q_star
+        Reference point [rad]; default the origin, as in the table.
+
+    Returns
+    -------
+    list of Table2Row
+        One row per prescribed time, with per-number verdicts where the paper prints a value.
+    """
+    key = _paper_key(robot_name)
+    tab = TABLE2.get(key) if key else None
+    if T_values is None:
+        if tab is None:
+            raise InputError("T_values", None, f"the paper prints no Table II rows for {robot_name!r}; give T_values")
+        T_values = [row.T_s.value for row in tab.rows]
+    rows: list[Table2Row] = []
+    us = u_star(box)
+    for T_in in T_values:
+        T = float(T_in)
+        if not math.isfinite(T) or T <= 0:
+            raise InputError("T_values", T_in, "prescribed times must be positive numbers of seconds")
+        prow = None
+        if tab is not None:
+            for pr in tab.rows:
+                if math.isclose(pr.T_s.value, T, rel_tol=0, abs_tol=1e-9):
+                    prow = pr
+        r_paper = None if prow is None else math.radians(prow.radius_deg.value)
+        rad_vals = [(rd, _to_deg(evaluate(bounds, box, T, rd, q_star=q_star)["radius_rad"])) for rd in RADIUS_READINGS]
+        auth = [(rd, evaluate(bounds, box, T, rd, paper_radius_rad=r_paper, q_star=q_star)) for rd in AUTHORITY_READINGS]
+        u_vals = [(rd, v["u_min_Nm"]) for rd, v in auth]
+        d_vals = [(rd, v["d_bar_Nm"]) for rd, v in auth]
+        notes: list[str] = []
+        try:
+            sigma_range(bounds, box, T, q_star, "derived", us)
+        except InfeasibleError as exc:
+            notes.append(str(exc))
+        verdicts: dict[str, Verdict] = {}
+        diagnostics: dict[str, Any] = {}
+        if prow is not None:
+            verdicts["radius_deg"] = _verdict(prow.radius_deg, rad_vals, _radius_note(rad_vals, prow))
+            verdicts["u_min_Nm"] = _verdict(prow.u_min_Nm, u_vals, _authority_note(prow))
+            verdicts["d_bar_Nm"] = _verdict(prow.d_bar_Nm, d_vals, _authority_note(prow))
+            diagnostics = _diagnostics(bounds, box, T, prow, us, q_star)
+        rows.append(Table2Row(
+            robot=robot_name, T_s=T,
+            radius_deg=rad_vals[0][1], u_min_Nm=u_vals[0][1], d_bar_Nm=d_vals[0][1],
+            paper=prow, verdicts=verdicts,
+            reading={"radius_deg": PRIMARY_RADIUS.name, "u_min_Nm": PRIMARY_AUTHORITY.name,
+                     "d_bar_Nm": PRIMARY_AUTHORITY.name},
+            alternatives={"radius_deg": tuple((rd.name, v) for rd, v in rad_vals),
+                          "u_min_Nm": tuple((rd.name, v) for rd, v in u_vals),
+                          "d_bar_Nm": tuple((rd.name, v) for rd, v in d_vals)},
+            diagnostics=diagnostics, notes=tuple(notes),
+        ))
+    return rows
+
+
+def _radius_note(values: Sequence[tuple[Reading, float | None]], prow: Table2PaperRow) -> str:
+    primary = values[0][1]
+    uncapped = [v for rd, v in values if not rd.cap and rd.nu == "box" and rd.sigma == "lower"]
+    if primary is not None and uncapped and uncapped[0] is not None and uncapped[0] > primary + 1e-9:
+        text = (f"the norm inequality allows {uncapped[0]:.4g} deg, so the position box sets the radius "
+                f"({primary:.4g} deg)")
+        if prow.radius_deg.matches(primary):
+            return text + "; the printed value is that box limit"
+        return text + f"; the printed {prow.radius_deg.text} deg would need a much smaller (u* - eta)/M_max"
+    return "the norm inequality sets the radius"
+
+
+def _authority_note(prow: Table2PaperRow) -> str:
+    return (f"printed u_min + d_bar = {prow.u_min_Nm.value + prow.d_bar_Nm.value:.4g} N m differs from u*, "
+            "so the printed pair cannot both follow from d_bar = u* - u_min")
+
+
+def _diagnostics(bounds: SystemBounds, box: ConstraintBox, T: float, prow: Table2PaperRow, us: float,
+                 q_star: Any) -> dict[str, Any]:
+    k = tbg_constants("derived")
+    nu = nu_plus(box)
+    r = math.radians(prow.radius_deg.value)
+    sr = sigma_range(bounds, box, T, q_star, k, us, check=False)
+    # sigma for which the norm inequality (primary reading, at rest) is active exactly at the printed radius
+    base = bounds.C_max * nu**2 + bounds.F_max * nu + bounds.G_max
+    sigma_needed = (us - base - bounds.M_max * k.k3 * r / T**2) / (bounds.M_max * nu)
+    return {
+        "sigma_range": [sr.lower, sr.upper],
+        "sigma_for_printed_radius": sigma_needed,
+        "sigma_for_printed_radius_in_range": bool(sr.lower <= sigma_needed < sr.upper),
+        "printed_radius_over_T2_deg_s2": prow.radius_deg.value / T**2,
+        "printed_u_min_plus_d_bar_Nm": prow.u_min_Nm.value + prow.d_bar_Nm.value,
+        "u_star_Nm": us,
+    }
+
+
+def inconsistencies() -> list[str]:
+    """Inconsistencies found in the paper's formulas and Table II (independent of any robot model)."""
+    items = [
+        "eq. ptcuel_tbg_h2 ends in '+ t'; the boundary conditions h2(t0) = 0, dh2/dt(t0) = 1 need '+ (t - t0)' "
+        "(the two agree only for t0 = 0).",
+        "eq. ptcuel_tbg_bounds: e_bar = ||e0|| + (k1/T)||e_dot0|| with k1 = 2 is dimensionally inconsistent "
+        "(h2 has the unit of time: rad + rad/s^2). The supremum gives e_bar = ||e0|| + k1 T ||e_dot0|| with "
+        "k1 = sup|s - 6s^3 + 8s^4 - 3s^5| = 16/81 (at s = 1/3); the printed form bounds it only for "
+        "T < sqrt(81/8) = 3.18 s. k2 = 15/8, k3 = 10 sqrt(3)/3 and k4 = (152 sqrt(19) + 224)/225 are the exact suprema.",
+        "Theorem 1 states C4 = ([theta-, theta+] x R^n) cap C3 although C3 is a subset of R^n and C4 was defined by "
+        "the CBFs beta (eqs. ptcuel_higher_order_set/higher_order). At t0 both readings agree: "
+        "eps_dot(t0) = e_dot(t0) - e_dot^d(t0) = 0 for every initial velocity, so C4 reduces to the position box "
+        "and puts no bound on qdot(t0).",
+        "eqs. ptcuel_edd_max/ptcuel_min_control_authority: max(e_dd) over S is (u* - eta)/M_max whenever the norm "
+        "inequality of eq. ptcuel_analytical_viable_set is active somewhere in the box, and then u_min = u* and "
+        "d_bar = 0 identically; u_min 'greater or equal' an expression that is then inserted as equality is also "
+        "reversed in sense.",
+        "Table II: u_min + d_bar = 33.3, 34.3, 29.8 N m (R2) and 219.0, 203.1, 204.5 N m (IIWA 14) instead of "
+        "u* = 35.4 and 227.6 N m, although the Appendix derives d_bar = u* - u_min.",
+        "Table II: u_min grows with T in both robots (13.3, 18.6, 21.3 and 78.2, 94.2, 109.8 N m) although Remark 3 "
+        "says a larger T needs less control effort; and d_bar shrinks with T although the same Remark says it grows. "
+        "Both follow only if the radius grows with T fast enough, which is what the table's radii do "
+        "(radius/T^2 = 10.4, 10.3, 10.3 deg/s^2 for R2 and 4.8, 4.9, 4.8 deg/s^2 for IIWA 14).",
+        "Section V-A's 'maximum velocity of each joint ... ||q||/T' is below the TBG reference's peak speed "
+        "k2 ||e0|| / T = (15/8)||e0||/T.",
+        "eq. ptcuel_gamma_strange_upper mixes norms: nu_q^+ = ||nu_q^+|| (a 2-norm, 1.4810 rad/s for R2) is used as "
+        "the bound of ||qdot||_inf; valid but loose by up to sqrt(n).",
+        "Theorem 1 takes sigma in [sigma_lower, sigma_upper) while the Appendix says (sigma_lower, sigma_upper).",
+        "Lemma 1 uses S_eps(x_r) while Section II-A defines the ball B_eps(x_r); and eq. ptcuel_filteredError writes "
+        "eps_dot(t, q) + Kp eps(t, qdot), with the arguments of eps and eps_dot swapped relative to "
+        "eq. ptcuel_tracking_error.",
+    ]
+    return items
