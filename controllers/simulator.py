@@ -225,8 +225,11 @@ class ClosedLoop:
     def _fd(self, q: ca.SX, v: ca.SX, u_net: ca.SX) -> ca.SX:
         if self.payload is None:
             return self.dynamics.fd(q, v, u_net)
-        model = self.dynamics.robot.model  # type: ignore[attr-defined]
-        dM, dh = self.payload.sx_terms(model, q, v)
+        if not hasattr(self, "_payload_fn"):
+            model = self.dynamics.robot.model  # type: ignore[attr-defined]
+            qs, vs = ca.SX.sym("q", self.n), ca.SX.sym("v", self.n)
+            self._payload_fn = ca.Function("payload", [qs, vs], list(self.payload.sx_terms(model, qs, vs)))
+        dM, dh = self._payload_fn(q, v)
         Mq = self.dynamics.M(q) + dM
         rhs = u_net - ca.mtimes(self.dynamics.C(q, v), v) - self.dynamics.G(q) - self.dynamics.F(v) - dh
         return ca.solve(Mq, rhs)
@@ -603,6 +606,7 @@ class Simulator:
         n, nx = self.n, self.loop.nx
         A = self.loop.acc
         t = REC[:, nx + A.slices["t"].start]
+        final = REC[-1, nx:].copy()
         # drop repeated samples after a stop
         keep = np.concatenate([[True], np.diff(t) > 0])
         REC, t = REC[keep], t[keep]
@@ -612,7 +616,6 @@ class Simulator:
         outs = self.loop.outputs.map(t.size)(t.reshape(1, -1), X.T, nzs.T, np.tile(s.p.reshape(-1, 1), (1, t.size)))
         u, tau, chi, K, xi, y, _ = (np.array(o).T for o in outs)
         qr, qdr, _ = self.controller.reference.evaluate(t)
-        final = REC[-1, nx:]
         events, completed = self._events(final, t_final_s)
         metrics = self._metrics(final, t0_s + self.controller.gains.T_s)
         return SimulationResult(
@@ -750,6 +753,7 @@ class Simulator:
             results = []
             for i in range(N):
                 REC = np.array(traj[i])
+                final_i = REC[-1, nx:].copy()
                 tt = REC[:, nx + A.slices["t"].start]
                 keep = np.concatenate([[True], np.diff(tt) > 0])
                 REC, tt = REC[keep], tt[keep]
@@ -757,7 +761,7 @@ class Simulator:
                 outs = self.loop.outputs.map(tt.size)(tt.reshape(1, -1), REC[:, :nx].T, np.zeros((2 * n, tt.size)),
                                                       np.tile(setups[i].p.reshape(-1, 1), (1, tt.size)))
                 u, tau, chi, K, xi, y, _ = (np.array(o).T for o in outs)
-                ev, comp = self._events(REC[-1, nx:], t_final_s)
+                ev, comp = self._events(final_i, t_final_s)
                 results.append(SimulationResult(
                     t_s=tt, q=REC[:, :n], v=REC[:, n : 2 * n], q_ref=q_r, v_ref=v_r, u=u, tau=tau, chi=chi,
                     K=K.reshape(-1), xi=xi, y=y, events=ev, metrics=metrics[i], completed=comp, t_final_s=t_final_s,
