@@ -142,6 +142,13 @@ class SystemBounds:
         """From an object whose attributes ``M_max, M_min, C_max, G_max, F_max`` have a ``.value``.
 
         This is the shape of :class:`feasibility.bounds.DynamicsBounds`.
+
+        Parameters
+        ----------
+        b
+            An object with attributes ``M_max, M_min, C_max, G_max, F_max``, each with a ``.value`` (such as :class:`feasibility.bounds.DynamicsBounds`).
+        source
+            Where the numbers come from; default the type name of ``b``.
         """
         try:
             values = {name: float(getattr(b, name).value) for name in ("M_max", "M_min", "C_max", "G_max", "F_max")}
@@ -160,6 +167,13 @@ def reference_point(box: ConstraintBox, q_star: Any = None) -> np.ndarray:
 
     ``None`` gives the origin (the paper's Table II choice) if it lies in the
     position box, else the centre of the box (with a logged warning).
+
+    Parameters
+    ----------
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    q_star
+        Reference point :math:`q^*` [rad]; ``None`` gives the origin (see :func:`reference_point`).
     """
     if q_star is None:
         q = np.zeros(box.n)
@@ -188,6 +202,11 @@ def u_star(box: ConstraintBox) -> float:
 
     Printed as :math:`\\min(\\lVert u^-\\rVert, \\lVert u^+\\rVert)` with the
     paper's generic norm; Table II's 35.4 and 227.6 N m are 2-norms.
+
+    Parameters
+    ----------
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
     """
     return float(min(np.linalg.norm(box.u_min), np.linalg.norm(box.u_max)))
 
@@ -197,12 +216,23 @@ def nu_plus(box: ConstraintBox) -> float:
 
     Only the upper velocity limit enters, as printed, although
     :math:`\\lVert\\dot q\\rVert` over an asymmetric box can exceed it.
+
+    Parameters
+    ----------
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
     """
     return float(np.linalg.norm(box.nu_max))
 
 
 def theta_span_inf(box: ConstraintBox) -> float:
-    """:math:`\\lVert\\theta_q^+ - \\theta_q^-\\rVert_\\infty` [rad] (eq. ``ptcuel_gamma_lower_1``)."""
+    """:math:`\\lVert\\theta_q^+ - \\theta_q^-\\rVert_\\infty` [rad] (eq. ``ptcuel_gamma_lower_1``).
+
+    Parameters
+    ----------
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    """
     return float(np.max(box.theta_max - box.theta_min))
 
 
@@ -233,6 +263,17 @@ def e_d_max(box: ConstraintBox, T_s: float, q_star: Any = None,
     an upper bound. The two terms separate and the maximum is at a vertex:
     :math:`\\frac{k_2}{T}\\max_i\\max(\\theta^+_i - q^*_i, q^*_i - \\theta^-_i) +
     \\max_i\\max(\\nu^+_i, -\\nu^-_i)`.
+
+    Parameters
+    ----------
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    T_s
+        Prescribed time :math:`T` [s].
+    q_star
+        Reference point :math:`q^*` [rad]; ``None`` gives the origin (see :func:`reference_point`).
+    constants
+        TBG constants, ``"derived"`` or ``"printed"`` (see :func:`feasibility.tbg.tbg_constants`).
     """
     T = _check_T(T_s)
     k = tbg_constants(constants)
@@ -251,6 +292,17 @@ def sigma_lower(box: ConstraintBox, T_s: float, q_star: Any = None,
     with :math:`\\nu_q^+ = \\lVert\\nu_q^+\\rVert_2` as printed (an upper bound
     of :math:`\\lVert\\dot q\\rVert_\\infty`) and :math:`\\bar e_{d,\\max}` from
     :func:`e_d_max`.
+
+    Parameters
+    ----------
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    T_s
+        Prescribed time :math:`T` [s].
+    q_star
+        Reference point :math:`q^*` [rad]; ``None`` gives the origin (see :func:`reference_point`).
+    constants
+        TBG constants, ``"derived"`` or ``"printed"`` (see :func:`feasibility.tbg.tbg_constants`).
     """
     return 2.0 * max(nu_plus(box), e_d_max(box, T_s, q_star, constants)) / theta_span_inf(box)
 
@@ -264,6 +316,15 @@ def sigma_upper(bounds: SystemBounds, box: ConstraintBox, u_star_Nm: float | Non
 
     May be negative when :math:`u^*` cannot even hold the arm against gravity
     and Coriolis terms at full speed.
+
+    Parameters
+    ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    u_star_Nm
+        :math:`u^*` [N m]; default from the box.
     """
     us = u_star(box) if u_star_Nm is None else _positive_float("u_star", u_star_Nm)
     nu = nu_plus(box)
@@ -309,7 +370,13 @@ class SigmaRange:
         return 0.5 * (self.lower + self.upper)
 
     def pick(self, sigma: SigmaChoice) -> float:
-        """The :math:`\\sigma` to use: ``"lower"`` (:math:`\\underline\\sigma`, largest viable set), ``"mid"``, or a number in the range."""
+        """The :math:`\\sigma` to use: ``"lower"`` (:math:`\\underline\\sigma`, largest viable set), ``"mid"``, or a number in the range.
+
+        Parameters
+        ----------
+        sigma
+            ``"lower"`` (:math:`\\underline\\sigma`), ``"mid"`` or a number in :math:`[\\underline\\sigma, \\bar\\sigma)` [1/s].
+        """
         if isinstance(sigma, str):
             if sigma == "lower":
                 return self.lower
@@ -395,6 +462,10 @@ def eta(bounds: SystemBounds, box: ConstraintBox, sigma: float, *, nu_rad_s: flo
 
     Parameters
     ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
     sigma
         CBF constant [1/s].
     nu_rad_s
@@ -450,6 +521,10 @@ def fg_bar(bounds: SystemBounds, box: ConstraintBox, p: float = 2.0) -> FGBar:
 
     Parameters
     ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
     p
         Norm order (default 2; ``math.inf`` gives the max of the two terms).
     """
@@ -465,13 +540,18 @@ class Lemma1Result:
 
     Attributes
     ----------
+    p
+        Norm order.
     T_star_s
         :math:`T^*` [s] from eq. ``ptcuel_PT_lower_bound`` with the distance below.
     T_sufficient_s
         The Appendix's sufficient choice :math:`2\\max(\\lVert x^+\\rVert, \\lVert x^-\\rVert)/(\\bar f + \\bar g u^*)` [s].
     sufficient_covers_T_star
-        Whether ``T_sufficient_s >= T_star_s`` (true for symmetric boxes; can
-        fail for asymmetric ones, where the Appendix's claim does not hold).
+        Whether ``T_sufficient_s >= T_star_s``. Always true for the box
+        reading: each coordinate of the farthest vertex from :math:`x_r` is at
+        most :math:`|x^+_i| + |x^-_i|`, so its distance is at most
+        :math:`\\lVert x^+\\rVert + \\lVert x^-\\rVert`; it can fail for a
+        caller-given distance.
     distance
         :math:`\\sup|x(t_0)|_{\\mathcal B_\\epsilon(x_r)}` used.
     f_bar, g_bar, u_star
@@ -515,6 +595,10 @@ def lemma1(bounds: SystemBounds, box: ConstraintBox, epsilon: float, q_star: Any
 
     Parameters
     ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
     epsilon
         Prescribed bound :math:`\\epsilon` (Theorem 2), in the mixed state norm.
     q_star
@@ -523,6 +607,8 @@ def lemma1(bounds: SystemBounds, box: ConstraintBox, epsilon: float, q_star: Any
         Norm order of the state norm and of :math:`\\bar f`.
     distance
         Supremum of the distance to use instead of the box reading.
+    u_star_Nm
+        :math:`u^*` [N m]; default from the box.
     """
     pp = _check_p(p)
     eps = _positive_float("epsilon", epsilon, allow_zero=True)
@@ -549,6 +635,13 @@ def lemma1(bounds: SystemBounds, box: ConstraintBox, epsilon: float, q_star: Any
 
 def check_T(T_s: Any, lemma: Lemma1Result | None = None) -> float:
     """Validate a prescribed time [s]; with a :class:`Lemma1Result`, also :math:`T \\ge T^*`.
+
+    Parameters
+    ----------
+    T_s
+        Prescribed time :math:`T` [s].
+    lemma
+        Lemma 1's result (:func:`lemma1`); if given, :math:`T \\ge T^*` is required.
 
     Raises
     ------
@@ -577,6 +670,17 @@ def e_dd_bound(offset_rad: float, qdot0_norm: float, T_s: float,
 
     The bound :math:`\\bar e_{dd}` of eq. ``ptcuel_tbg_bounds`` for one initial
     state (with :math:`\\dot q^* = 0`, so :math:`\\dot e_0 = \\dot q(t_0)`).
+
+    Parameters
+    ----------
+    offset_rad
+        Initial offset :math:`\\lVert q(t_0) - q^*\\rVert_2` [rad].
+    qdot0_norm
+        Initial speed :math:`\\lVert\\dot q(t_0)\\rVert_2` [rad/s].
+    T_s
+        Prescribed time :math:`T` [s].
+    constants
+        TBG constants, ``"derived"`` or ``"printed"`` (see :func:`feasibility.tbg.tbg_constants`).
     """
     T = _check_T(T_s)
     k = tbg_constants(constants)
@@ -596,6 +700,19 @@ def e_dd_max_over_box(box: ConstraintBox, T_s: float, q_star: Any = None,
     :math:`\\frac{k_3}{T^2}\\lVert\\max(\\theta^+ - q^*, q^* - \\theta^-)\\rVert_2 +
     \\frac{k_4}{T}\\lVert\\max(\\nu^+, -\\nu^-)\\rVert_2` (the second term is
     dropped when ``qdot0_zero``).
+
+    Parameters
+    ----------
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    T_s
+        Prescribed time :math:`T` [s].
+    q_star
+        Reference point :math:`q^*` [rad]; ``None`` gives the origin (see :func:`reference_point`).
+    constants
+        TBG constants, ``"derived"`` or ``"printed"`` (see :func:`feasibility.tbg.tbg_constants`).
+    qdot0_zero
+        Restrict to initial states at rest (:math:`\\dot q(t_0) = 0`).
     """
     q = reference_point(box, q_star)
     far_q = float(np.linalg.norm(np.maximum(box.theta_max - q, q - box.theta_min)))
@@ -604,12 +721,30 @@ def e_dd_max_over_box(box: ConstraintBox, T_s: float, q_star: Any = None,
 
 
 def min_control_authority(bounds: SystemBounds, eta_Nm: float, e_dd_max: float) -> float:
-    """:math:`u_{\\min} = \\eta + \\bar M\\max(\\bar e_{dd})` [N m] (eq. ``ptcuel_min_control_authority``, with equality)."""
+    """:math:`u_{\\min} = \\eta + \\bar M\\max(\\bar e_{dd})` [N m] (eq. ``ptcuel_min_control_authority``, with equality).
+
+    Parameters
+    ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    eta_Nm
+        :math:`\\eta` [N m].
+    e_dd_max
+        :math:`\\max(\\bar e_{dd})` [rad/s^2].
+    """
     return float(eta_Nm) + bounds.M_max * float(e_dd_max)
 
 
 def max_disturbance(u_star_Nm: float, u_min_Nm: float) -> float:
-    """:math:`\\bar d = u^* - u_{\\min}` [N m] (eq. ``ptcuel_max_disturbances``, as the Appendix derives it)."""
+    """:math:`\\bar d = u^* - u_{\\min}` [N m] (eq. ``ptcuel_max_disturbances``, as the Appendix derives it).
+
+    Parameters
+    ----------
+    u_star_Nm
+        :math:`u^*` [N m]; default from the box.
+    u_min_Nm
+        :math:`u_{\\min}` [N m].
+    """
     return float(u_star_Nm) - float(u_min_Nm)
 
 
@@ -697,9 +832,21 @@ def theorem1(bounds: SystemBounds, box: ConstraintBox, T_s: float, *, q_star: An
 
     Parameters
     ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    T_s
+        Prescribed time :math:`T` [s].
+    q_star
+        Reference point :math:`q^*` [rad]; ``None`` gives the origin (see :func:`reference_point`).
     sigma
         ``"lower"`` (default, :math:`\\underline\\sigma`: largest viable set),
         ``"mid"`` or a number in :math:`[\\underline\\sigma, \\bar\\sigma)`.
+    constants
+        TBG constants, ``"derived"`` or ``"printed"`` (see :func:`feasibility.tbg.tbg_constants`).
+    u_star_Nm
+        :math:`u^*` [N m]; default from the box.
     qdot0_zero
         Restrict the maximum to initial states at rest (Table II's setting).
     lemma
@@ -804,7 +951,19 @@ def ultimate_bound(varpi: float, Kp: Sequence[float] | np.ndarray, p: float = 2.
 
 
 def gain_ratio_a(mu_bar: float, r: float, varrho: float, alpha: float) -> float:
-    """:math:`a = \\max\\{\\bar\\mu/(r\\varrho + \\bar\\mu),\\ \\alpha/(r\\varrho + \\alpha)\\} < 1` (proof of Theorem 2, after eq. ``ptcuel_chi_bound``)."""
+    """:math:`a = \\max\\{\\bar\\mu/(r\\varrho + \\bar\\mu),\\ \\alpha/(r\\varrho + \\alpha)\\} < 1` (proof of Theorem 2, after eq. ``ptcuel_chi_bound``).
+
+    Parameters
+    ----------
+    mu_bar
+        Uncertainty bound :math:`\\bar\\mu` of eq. ``ptcuel_parameter_bounds``.
+    r
+        Lower bound :math:`0 < r \\le \\lambda_{\\min}(\\Pi)` of the saturation factor.
+    varrho
+        Gain :math:`\\varrho > 0`.
+    alpha
+        Constant :math:`0 < \\alpha \\le \\lVert D\\rVert^{-1}` of eq. ``ptcuel_Yupdate``.
+    """
     mu = _positive_float("mu_bar", mu_bar, allow_zero=True)
     rr = _positive_float("r", r)
     if rr > 1.0:
@@ -819,6 +978,13 @@ def adaptive_gain_bound(varrho: float, a: float) -> float:
 
     From :math:`\\lVert\\chi\\rVert \\le a\\varpi` and
     :math:`K = \\varrho\\lVert\\chi\\rVert/(\\varpi - \\lVert\\chi\\rVert)`.
+
+    Parameters
+    ----------
+    varrho
+        Gain :math:`\\varrho > 0`.
+    a
+        Ratio :math:`a = \\lVert\\chi\\rVert_{\\max}/\\varpi \\in [0, 1)`.
     """
     rho = _positive_float("varrho", varrho)
     if isinstance(a, bool) or not isinstance(a, (Real, np.floating)) or not 0.0 <= float(a) < 1.0:
@@ -887,6 +1053,25 @@ def largest_offset(bounds: SystemBounds, box: ConstraintBox, T_s: float, *, qdot
     the radius of the largest ball about :math:`q^*` whose states (at speed
     ``qdot0_norm``) all lie in :math:`\\mathcal S(T;u^*)`
     (eq. ``ptcuel_analytical_viable_set``).
+
+    Parameters
+    ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    T_s
+        Prescribed time :math:`T` [s].
+    qdot0_norm
+        Initial speed :math:`\\lVert\\dot q(t_0)\\rVert_2` [rad/s].
+    q_star
+        Reference point :math:`q^*` [rad]; ``None`` gives the origin (see :func:`reference_point`).
+    sigma
+        ``"lower"`` (:math:`\\underline\\sigma`), ``"mid"`` or a number in :math:`[\\underline\\sigma, \\bar\\sigma)` [1/s].
+    constants
+        TBG constants, ``"derived"`` or ``"printed"`` (see :func:`feasibility.tbg.tbg_constants`).
+    u_star_Nm
+        :math:`u^*` [N m]; default from the box.
 
     Raises
     ------
@@ -959,6 +1144,29 @@ def smallest_T(bounds: SystemBounds, box: ConstraintBox, offset_rad: float, *, q
     :math:`c = (u^* - \\eta)/\\bar M`, and :math:`\\sigma \\ge \\underline\\sigma(T)` adds
     :math:`T \\ge k_2\\Delta_\\infty/(\\sigma\\Theta/2 - V_\\infty)`. ``"mid"`` is not
     offered here (the midpoint moves with :math:`T`).
+
+    Parameters
+    ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    offset_rad
+        Initial offset :math:`\\lVert q(t_0) - q^*\\rVert_2` [rad].
+    qdot0_norm
+        Initial speed :math:`\\lVert\\dot q(t_0)\\rVert_2` [rad/s].
+    q_star
+        Reference point :math:`q^*` [rad]; ``None`` gives the origin (see :func:`reference_point`).
+    sigma
+        ``"lower"`` (:math:`\\underline\\sigma`), ``"mid"`` or a number in :math:`[\\underline\\sigma, \\bar\\sigma)` [1/s].
+    constants
+        TBG constants, ``"derived"`` or ``"printed"`` (see :func:`feasibility.tbg.tbg_constants`).
+    u_star_Nm
+        :math:`u^*` [N m]; default from the box.
+    lemma
+        Lemma 1's result (:func:`lemma1`); if given, :math:`T \\ge T^*` is required.
+    T_max_s
+        Longest prescribed time searched [s].
 
     Raises
     ------
@@ -1068,7 +1276,19 @@ class Curve:
 
 
 def T_vs_radius(bounds: SystemBounds, box: ConstraintBox, radii_rad: Sequence[float] | np.ndarray, **kwargs: Any) -> Curve:
-    """Smallest :math:`T` [s] for each initial offset [rad] (``kwargs`` as in :func:`smallest_T`)."""
+    """Smallest :math:`T` [s] for each initial offset [rad] (``kwargs`` as in :func:`smallest_T`).
+
+    Parameters
+    ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    radii_rad
+        Initial offsets [rad].
+    kwargs
+        Passed to :func:`smallest_T`.
+    """
     radii = np.asarray(radii_rad, dtype=float).reshape(-1)
     Ts = [smallest_T(bounds, box, float(r), **kwargs).T_s for r in radii]
     return Curve(radii, Ts, "radius_rad", "T_s", "smallest_T for each radius")
@@ -1085,6 +1305,23 @@ def u_star_vs_radius(bounds: SystemBounds, box: ConstraintBox, T_s: float, radii
     which is :math:`u_{\\min}` of eq. ``ptcuel_min_control_authority`` for the ball of
     radius :math:`r`; :math:`\\underline\\sigma` does not depend on :math:`u^*`,
     and the value exceeds :math:`\\eta`, so the :math:`\\sigma` range is then nonempty.
+
+    Parameters
+    ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    T_s
+        Prescribed time :math:`T` [s].
+    radii_rad
+        Initial offsets [rad].
+    qdot0_norm
+        Initial speed :math:`\\lVert\\dot q(t_0)\\rVert_2` [rad/s].
+    q_star
+        Reference point :math:`q^*` [rad]; ``None`` gives the origin (see :func:`reference_point`).
+    constants
+        TBG constants, ``"derived"`` or ``"printed"`` (see :func:`feasibility.tbg.tbg_constants`).
 
     Raises
     ------

@@ -59,13 +59,31 @@ class PaperNumber:
         return 0.5 * 10.0 ** (-self.decimals)
 
     def matches(self, computed: float) -> bool:
-        """Whether ``computed`` rounds to the printed value (within half a unit of the last digit, plus 1e-9 relative slack for floating point)."""
+        """Whether ``computed`` rounds to the printed value (within half a unit of the last digit, plus 1e-9 relative slack for floating point).
+
+        Parameters
+        ----------
+        computed
+            The computed value, in the printed unit.
+        """
         return math.isfinite(computed) and abs(computed - self.value) <= self.tolerance * (1 + 1e-9)
 
 
 @dataclass(frozen=True)
 class Table2PaperRow:
-    """One column of Table II (one prescribed time)."""
+    """One column of Table II (one prescribed time).
+
+    Attributes
+    ----------
+    T_s
+        Prescribed time [s].
+    d_bar_Nm
+        :math:`\\bar d` [N m].
+    radius_deg
+        Radius :math:`\\lVert q(t_0) - q^*\\rVert` [deg].
+    u_min_Nm
+        :math:`u_{\\min}` [N m].
+    """
 
     T_s: PaperNumber
     radius_deg: PaperNumber

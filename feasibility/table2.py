@@ -309,7 +309,15 @@ def _paper_key(robot_name: str) -> str | None:
 
 
 def table2_header(robot_name: str, box: ConstraintBox) -> HeaderCheck:
-    """:math:`u^*` and :math:`\\nu_q^+` for the box, with verdicts against Table II's header."""
+    """:math:`u^*` and :math:`\\nu_q^+` for the box, with verdicts against Table II's header.
+
+    Parameters
+    ----------
+    robot_name
+        Robot name (``"r2"`` or ``"iiwa14"`` have printed values).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    """
     us, nu = u_star(box), nu_plus(box)
     key = _paper_key(robot_name)
     tab = TABLE2.get(key) if key else None
@@ -344,6 +352,21 @@ def evaluate(bounds: SystemBounds, box: ConstraintBox, T_s: float, reading: Read
     ``None`` when the reading has no value (an empty :math:`\\sigma` range, or
     ``over="paper_radius"`` without a printed radius). Raises nothing for
     infeasible data: the audit reports it.
+
+    Parameters
+    ----------
+    bounds
+        System bounds (:class:`SystemBounds`).
+    box
+        Constraint box (:class:`~feasibility.box.ConstraintBox`).
+    T_s
+        Prescribed time :math:`T` [s].
+    reading
+        The reading (:class:`Reading`).
+    paper_radius_rad
+        The radius printed in the table [rad], for ``over="paper_radius"``.
+    q_star
+        Reference point :math:`q^*` [rad]; ``None`` gives the origin (see :func:`reference_point`).
     """
     k = tbg_constants(reading.constants)
     q = reference_point(box, q_star)

@@ -102,7 +102,9 @@ def _normalised(t: Any, T_s: Any, t0_s: float) -> tuple[np.ndarray, float, np.nd
     if np.any(tt < t0_s):
         raise InputError("t", float(np.min(tt)), f"the generators are defined for t >= t0 = {t0_s} s")
     s = (tt - t0_s) / T
-    active = s < 1.0
+    # the generators are zero on [t0 + T, inf) (eqs. ptcuel_tbg_h1/h2); compare in t, not in s,
+    # so that t = t0 + T is switched off exactly despite rounding in (t - t0)/T
+    active = (tt < t0_s + T) & (s < 1.0)
     return s, T, active
 
 
@@ -137,12 +139,32 @@ def h1(t: Any, T_s: float, t0_s: float = 0.0):
 
 
 def h1_dot(t: Any, T_s: float, t0_s: float = 0.0):
-    """:math:`\\dot h_1(t) = P_1'(s)/T` [1/s] (derivative of eq. ``ptcuel_tbg_h1``); 0 after :math:`t_0 + T`."""
+    """:math:`\\dot h_1(t) = P_1'(s)/T` [1/s] (derivative of eq. ``ptcuel_tbg_h1``); 0 after :math:`t_0 + T`.
+
+    Parameters
+    ----------
+    t
+        Time [s], scalar or array, :math:`t \\ge t_0`.
+    T_s
+        Prescribed time :math:`T` [s].
+    t0_s
+        Initial time :math:`t_0` [s].
+    """
     return _evaluate(_P1, 1, -1, t, T_s, t0_s)
 
 
 def h1_ddot(t: Any, T_s: float, t0_s: float = 0.0):
-    """:math:`\\ddot h_1(t) = P_1''(s)/T^2` [1/s^2] (eq. ``ptcuel_tbg_h1``); 0 after :math:`t_0 + T`."""
+    """:math:`\\ddot h_1(t) = P_1''(s)/T^2` [1/s^2] (eq. ``ptcuel_tbg_h1``); 0 after :math:`t_0 + T`.
+
+    Parameters
+    ----------
+    t
+        Time [s], scalar or array, :math:`t \\ge t_0`.
+    T_s
+        Prescribed time :math:`T` [s].
+    t0_s
+        Initial time :math:`t_0` [s].
+    """
     return _evaluate(_P1, 2, -2, t, T_s, t0_s)
 
 
@@ -156,17 +178,46 @@ def h2(t: Any, T_s: float, t0_s: float = 0.0):
 
     and 0 for :math:`t \\ge t_0 + T`. The paper prints the last term as
     :math:`t`, which violates :math:`h_2(t_0) = 0` unless :math:`t_0 = 0`.
+
+    Parameters
+    ----------
+    t
+        Time [s], scalar or array, :math:`t \\ge t_0`.
+    T_s
+        Prescribed time :math:`T` [s].
+    t0_s
+        Initial time :math:`t_0` [s].
     """
     return _evaluate(_P2, 0, 1, t, T_s, t0_s)
 
 
 def h2_dot(t: Any, T_s: float, t0_s: float = 0.0):
-    """:math:`\\dot h_2(t) = P_2'(s)` (dimensionless; eq. ``ptcuel_tbg_h2``); 0 after :math:`t_0 + T`."""
+    """:math:`\\dot h_2(t) = P_2'(s)` (dimensionless; eq. ``ptcuel_tbg_h2``); 0 after :math:`t_0 + T`.
+
+    Parameters
+    ----------
+    t
+        Time [s], scalar or array, :math:`t \\ge t_0`.
+    T_s
+        Prescribed time :math:`T` [s].
+    t0_s
+        Initial time :math:`t_0` [s].
+    """
     return _evaluate(_P2, 1, 0, t, T_s, t0_s)
 
 
 def h2_ddot(t: Any, T_s: float, t0_s: float = 0.0):
-    """:math:`\\ddot h_2(t) = P_2''(s)/T` [1/s] (eq. ``ptcuel_tbg_h2``); 0 after :math:`t_0 + T`."""
+    """:math:`\\ddot h_2(t) = P_2''(s)/T` [1/s] (eq. ``ptcuel_tbg_h2``); 0 after :math:`t_0 + T`.
+
+    Parameters
+    ----------
+    t
+        Time [s], scalar or array, :math:`t \\ge t_0`.
+    T_s
+        Prescribed time :math:`T` [s].
+    t0_s
+        Initial time :math:`t_0` [s].
+    """
     return _evaluate(_P2, 2, -1, t, T_s, t0_s)
 
 

@@ -481,6 +481,11 @@ class ViableSet:
         The slice is a box cut by a ball about :math:`q^*`; the distance takes
         every value between 0 and its maximum over the (connected) box, so the
         supremum is :math:`\\min(r_{\\text{norm}},\\ \\lVert\\max(h - q^*, q^* - l)\\rVert_2)`.
+
+        Parameters
+        ----------
+        qdot
+            Velocity [rad/s] of the position slice; default zero.
         """
         self._require_nonempty()
         vv = self._vec(qdot, "qdot", default_zero=True)
@@ -518,6 +523,11 @@ class ViableSet:
 
         :math:`\\min(c,\\ a_q D_q + a_v D_v)` by the same argument as
         :meth:`max_distance` (exact for ``"t0"``, an upper bound for ``"qdot"``).
+
+        Parameters
+        ----------
+        qdot0_zero
+            Restrict to initial states at rest (:math:`\\dot q(t_0) = 0`).
         """
         self._require_nonempty()
         Dq = float(np.linalg.norm(np.maximum(self.box.theta_max - self.q_star, self.q_star - self.box.theta_min)))
@@ -594,6 +604,8 @@ class ViableSet:
         ----------
         direction
             Length ``2n`` (full space) or ``n`` (slice at velocity ``qdot``, default zero).
+        qdot
+            Velocity [rad/s] of the position slice; default zero.
         """
         import cvxpy as cp
 
@@ -631,6 +643,13 @@ class ViableSet:
         inequality becomes :math:`a_q\\lVert q_c - q^*\\rVert + a_v\\lVert v_c\\rVert +
         R\\sqrt{a_q^2 + a_v^2} \\le c`, which is exact because the worst
         displacement aligns with both offsets at once.
+
+        Parameters
+        ----------
+        qdot
+            Velocity [rad/s] of the position slice; default zero.
+        full_space
+            Work in :math:`(q, \\dot q)` (mixed units) instead of the position slice.
         """
         import cvxpy as cp
 
@@ -669,6 +688,17 @@ class ViableSet:
         :math:`x_r` in the full space, each point is the exit point of a ray
         (:meth:`radius_along`), pulled in by a relative 1e-9 so that it tests as
         inside. The directions, not the points, are uniform.
+
+        Parameters
+        ----------
+        count
+            Number of points.
+        seed
+            Seed of :func:`numpy.random.default_rng`.
+        qdot
+            Velocity [rad/s] of the position slice; default zero.
+        full_space
+            Work in :math:`(q, \\dot q)` (mixed units) instead of the position slice.
         """
         self._require_nonempty()
         cnt = self._count(count)
@@ -696,6 +726,19 @@ class ViableSet:
     def sample(self, count: int, seed: int, qdot: Any = None, *, full_space: bool = False,
                max_draws: int = 10_000_000) -> StateSamples:
         """Points drawn uniformly from the set (or its position slice) by rejection from a bounding box (seeded).
+
+        Parameters
+        ----------
+        count
+            Number of points.
+        seed
+            Seed of :func:`numpy.random.default_rng`.
+        qdot
+            Velocity [rad/s] of the position slice; default zero.
+        full_space
+            Work in :math:`(q, \\dot q)` (mixed units) instead of the position slice.
+        max_draws
+            Largest number of candidate points drawn.
 
         Raises
         ------
