@@ -157,13 +157,42 @@ def run_examples(app) -> None:  # noqa: ANN001
 
 
 def write_reproduction(app) -> None:  # noqa: ANN001
-    """Write ``_generated/reproduction_table.inc`` from ``reports/``."""
+    """Write ``_generated/reproduction_table.inc`` and ``paper_only.inc`` (see ``reproduction_table.py``)."""
     import reproduction_table
+    from sphinx.util import logging
 
-    reproduction_table.write(ROOT / "reports", DOCS / "_generated" / "reproduction_table.inc")
+    log = logging.getLogger(__name__)
+    for problem in reproduction_table.write(ROOT / "reports", DOCS / "_generated" / "reproduction_table.inc"):
+        log.warning(f"reproduction table: {problem}")
+
+
+CLI_MODULES = ("bounds", "report", "verify")
+
+
+def write_cli_help(app) -> None:  # noqa: ANN001
+    """Write ``_generated/help_<command>.txt``: the ``--help`` text of each command, for the CLI page."""
+    from sphinx.util import logging
+
+    log = logging.getLogger(__name__)
+    out_dir = DOCS / "_generated"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, COLUMNS="88", PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    for name in CLI_MODULES:
+        target = out_dir / f"help_{name}.txt"
+        if not (ROOT / "feasibility" / f"{name}.py").exists():
+            text = f"(feasibility.{name} is not part of this version)\n"
+        else:
+            proc = subprocess.run([sys.executable, "-m", f"feasibility.{name}", "--help"], cwd=ROOT, env=env,
+                                  capture_output=True, text=True)
+            if proc.returncode != 0:
+                log.warning(f"python -m feasibility.{name} --help failed: {proc.stderr.strip()[-500:]}")
+            text = proc.stdout
+        if not target.exists() or target.read_text() != text:
+            target.write_text(text)
 
 
 def setup(app):  # noqa: ANN001, ANN201
+    app.connect("builder-inited", write_cli_help)
     app.connect("builder-inited", write_reproduction)
     app.connect("builder-inited", run_examples)
     app.add_css_file("custom.css")

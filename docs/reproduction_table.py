@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import Any, Iterable
@@ -65,7 +66,7 @@ def _fmt(value: Any) -> str:
     if isinstance(value, float):
         if not math.isfinite(value):
             return str(value)
-        return f"{value:.4g}"
+        return f"{value:.6g}"
     if isinstance(value, dict):
         return "; ".join(f"{k}: {_fmt(v)}" for k, v in value.items())
     if isinstance(value, (list, tuple)):
@@ -77,6 +78,7 @@ def _cell(text: str) -> str:
     """One list-table cell: a single line, with rST-active characters neutralised."""
     text = " ".join(str(text).split())
     text = text.replace("\\", "\\\\").replace("*", "\\*").replace("`", "\\`").replace("|", "\\|")
+    text = re.sub(r"(\w)_(?=\W|$)", r"\1\\_", text)  # "M_" would be a reference
     if text.startswith(("-", "+", "#", "=")):
         text = "\\" + text
     return text or " "
@@ -131,6 +133,81 @@ def _table(rows: list[dict[str, str]]) -> list[str]:
     return lines + [""]
 
 
+def _paper_only_rows(problems: list[str]) -> list[dict[str, str]]:
+    """Numbers that need no robot dynamics, recomputed now from the toolkit's own functions.
+
+    These are the TBG constants (Section II-C), Table II's header values
+    :math:`u^*` and :math:`\\nu_q^+` (functions of the box alone) and the
+    ultimate bounds :math:`\\varpi/K_{p_{\\min}}` printed in Section V-B.
+    """
+    rows: list[dict[str, str]] = []
+
+    def add(quantity: str, where: str, paper: Any, toolkit: Any, unit: str, status: str, note: str = "") -> None:
+        rows.append(dict(quantity=quantity, where=where, paper=_fmt(paper), toolkit=_fmt(toolkit), unit=unit,
+                         status=status, note=note))
+
+    try:
+        from feasibility import paper, tbg
+
+        derived = tbg.tbg_constants("derived")
+        for name, text in paper.TBG_CONSTANTS.items():
+            printed = float(getattr(tbg.PRINTED_CONSTANTS, name))
+            value = float(getattr(derived, name))
+            same = math.isclose(printed, value, rel_tol=1e-12)
+            note = "" if same else (
+                "the printed value belongs to the form (k1/T)|e_dot0|, which mixes units; "
+                "the supremum of |h2|/T is 16/81 and enters as k1*T|e_dot0|"
+            )
+            shown = text if text == f"{printed:g}" else f"{text} = {printed:.6g}"
+            add(name, "Sec. II-C, eq. ptcuel_tbg_bounds", shown, value, "",
+                "reproduced" if same else "differs (different form)", note)
+    except Exception as exc:  # a changed API must show, not vanish
+        problems.append(f"TBG constants: {type(exc).__name__}: {exc}")
+    try:
+        from feasibility import paper
+        from feasibility.box import paper_box
+        from feasibility.robot import Robot
+        from feasibility.table2 import table2_header
+
+        for robot_name, tab in paper.TABLE2.items():
+            robot = Robot.from_name(robot_name)
+            box = paper_box(robot_name, tab.box_name, robot.n, robot.joint_names)
+            head = table2_header(robot_name, box)
+            add("u*", tab.u_star_Nm.where, tab.u_star_Nm.text, head.u_star_Nm, "N m", str(head.u_star_verdict),
+                f"min(||u-||, ||u+||) of box {tab.box_name!r}")
+            add("nu_q+", tab.nu_plus_rad_s.where, tab.nu_plus_rad_s.text, head.nu_plus_rad_s, "rad/s",
+                str(head.nu_plus_verdict), f"||nu+|| of box {tab.box_name!r}")
+    except Exception as exc:
+        problems.append(f"Table II header: {type(exc).__name__}: {exc}")
+    try:
+        from feasibility import paper
+        from feasibility.conditions import ultimate_bound
+
+        for example in paper.ULTIMATE_BOUND_EXAMPLES:
+            printed = example.printed_bound_deg
+            if printed is None:
+                continue
+            value = ultimate_bound(example.varpi, example.Kp).e_bound_deg
+            add("varpi/Kp_min", printed.where, printed.text, value, "deg",
+                "reproduced" if printed.matches(value) else "not reproduced",
+                f"varpi = {example.varpi:g}, Kp_min = {min(example.Kp):g} ({example.robot})")
+    except Exception as exc:
+        problems.append(f"ultimate bounds: {type(exc).__name__}: {exc}")
+    return rows
+
+
+def render_paper_only(problems: list[str] | None = None) -> str:
+    """Fragment with the numbers that need no dynamics (see :func:`_paper_only_rows`)."""
+    problems = [] if problems is None else problems
+    rows = _paper_only_rows(problems)
+    out = []
+    if rows:
+        out += _table(rows)
+    for p in problems:
+        out += [f".. error:: {p}", ""]
+    return "\n".join(out)
+
+
 def render(reports: Path, root: Path | None = None) -> str:
     """The reStructuredText fragment for the reports under ``reports``."""
     root = root or reports.parent
@@ -177,17 +254,28 @@ def render(reports: Path, root: Path | None = None) -> str:
     return "\n".join(out)
 
 
-def write(reports: Path, out: Path) -> Path:
-    """Write :func:`render`'s fragment to ``out`` (only if it changed, to keep builds incremental)."""
-    text = render(Path(reports))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if not out.exists() or out.read_text() != text:
-        out.write_text(text)
-    return out
+def _write_if_changed(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+
+
+def write(reports: Path, out: Path) -> list[str]:
+    """Write the fragments next to ``out`` and return the problems met (to be shown as build warnings).
+
+    ``out`` receives :func:`render`'s fragment for the reports; a sibling
+    ``paper_only.inc`` receives :func:`render_paper_only`'s.
+    """
+    problems: list[str] = []
+    _write_if_changed(Path(out), render(Path(reports)))
+    _write_if_changed(Path(out).with_name("paper_only.inc"), render_paper_only(problems))
+    return problems
 
 
 if __name__ == "__main__":
     here = Path(__file__).resolve().parent
     reports_dir = Path(sys.argv[1]) if len(sys.argv) > 1 else here.parent / "reports"
     target = Path(sys.argv[2]) if len(sys.argv) > 2 else here / "_generated" / "reproduction_table.inc"
-    print(write(reports_dir, target))
+    for problem in write(reports_dir, target):
+        print(f"problem: {problem}", file=sys.stderr)
+    print(target)

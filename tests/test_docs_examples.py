@@ -90,3 +90,33 @@ def test_r2_bounds_example_agrees_with_its_dense_grid(run_example) -> None:  # n
         else:
             assert estimate >= grid * (1 - 1e-4), (name, estimate, grid)
         assert estimate == pytest.approx(grid, rel=2e-2), (name, estimate, grid)
+
+
+def test_config_example_loads_as_documented() -> None:
+    """``docs/examples/my_arm.toml`` gives the box it spells out (reference: the TOML parsed here with tomllib)."""
+    import json
+    import tomllib
+
+    import numpy as np
+
+    config = tomllib.loads((EXAMPLES / "my_arm.toml").read_text())
+    table = config["box"]
+    n = 3  # joints of docs/examples/my_arm.urdf: yaw, shoulder, elbow
+    expected = {
+        "theta_min": -np.asarray(table["theta"], float),
+        "theta_max": np.asarray(table["theta"], float),
+        "nu_min": np.full(n, table["nu_min"]),
+        "nu_max": np.full(n, table["nu_max"]),
+        "u_min": np.asarray(table["u_min"], float),
+        "u_max": np.asarray(table["u_max"], float),
+    }
+    proc = _run(["-m", "feasibility.bounds", "--config", str(EXAMPLES / "my_arm.toml"), "--json",
+                 "--samples", "64", "--starts", "1"])
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    data = json.loads(proc.stdout)
+    assert data["robot"] == "my_arm"
+    assert data["box"]["name"] == table["name"]
+    for field, values in expected.items():
+        np.testing.assert_allclose(data["box"][field], values, rtol=0, atol=0, err_msg=field)
+    # F is the URDF's viscous damping diag(0.2, 0.3, 0.1): its spectral norm is 0.3 exactly.
+    assert data["bounds"]["F_max"]["value"] == pytest.approx(0.3, rel=1e-12)
