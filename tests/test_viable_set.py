@@ -1,0 +1,232 @@
+"""The viable set S(T;u*) of eq. ptcuel_analytical_viable_set.
+
+References: the defining inequalities written out independently in this file
+(``_inequalities``), closed forms, brute-force sampling, and two-path
+consistency between the closed-form rays and cvxpy/Clarabel solutions.
+The R2 bounds are the closed-form values derived in ``test_conditions.py``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+from test_conditions import R2_BOUNDS, R2_BOX
+
+from feasibility import conditions as fc
+from feasibility.box import ConstraintBox
+from feasibility.errors import InfeasibleError, InputError
+from feasibility.viable_set import INEQUALITIES, ViableSet
+
+K3 = 10 * math.sqrt(3) / 3
+K4 = (152 * math.sqrt(19) + 224) / 225
+# An asymmetric 3-joint box with a short T, so that every constraint can be active.
+B3 = fc.SystemBounds(1.2, 0.2, 0.3, 4.0, 0.1)
+BOX3 = ConstraintBox([-1.0, -0.5, -2.0], [1.5, 2.0, 0.5], [-1.0, -0.6, -0.8], [0.7, 1.0, 0.9],
+                     [-30.0, -30.0, -30.0], [25.0, 40.0, 30.0])
+
+
+def _inequalities(S: ViableSet, q, v, atol=1e-9):
+    """The set's definition, written out here: box, velocity box, C4 (as read), norm inequality."""
+    q, v = np.asarray(q, float), np.asarray(v, float)
+    box, s = S.box, S.sigma
+    ok = {
+        "position box": bool(np.all(q <= box.theta_max + atol) and np.all(q >= box.theta_min - atol)),
+        "velocity box": bool(np.all(v <= box.nu_max + atol) and np.all(v >= box.nu_min - atol)),
+    }
+    eps_dot = np.zeros_like(v) if S.c4_reading == "t0" else v  # eps_dot(t0) = 0 for every initial velocity
+    ok["C4 upper (beta_bar >= 0)"] = bool(np.all(-eps_dot + s * (box.theta_max - q) >= -atol))
+    ok["C4 lower (beta_under >= 0)"] = bool(np.all(eps_dot + s * (q - box.theta_min) >= -atol))
+    c = (S.u_star - S.eta) / S.bounds.M_max
+    lhs = K3 / S.T_s**2 * np.linalg.norm(q - S.q_star) + K4 / S.T_s * np.linalg.norm(v)
+    ok["norm inequality (eq. ptcuel_analytical_viable_set)"] = bool(lhs <= c + atol)
+    return ok
+
+
+def test_c4_at_t0_is_the_position_box():
+    S = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7)
+    # any velocity in the box passes both CBF rows when eps_dot(t0) = 0
+    m = S.contains([2.0, -2.0], [1.0, -1.0])
+    assert "C4 upper (beta_bar >= 0)" not in m.failed and "C4 lower (beta_under >= 0)" not in m.failed
+    # the "qdot" reading couples them: at q near theta+ a positive velocity violates beta_bar
+    Sq = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7, c4_reading="qdot")
+    m = Sq.contains([2.0, 0.0], [1.0, 0.0])
+    assert m.failed == ("C4 upper (beta_bar >= 0)",)
+    assert_allclose(m.margins["C4 upper (beta_bar >= 0)"], -1.0 + S.sigma * (2 * math.pi / 3 - 2.0), rtol=1e-12)
+
+
+def test_membership_reports_each_failing_inequality():
+    S = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7)
+    assert S.contains([0.3, -0.2]).inside
+    m = S.contains([2.5, 0.0], [0.0, 1.2])
+    assert set(m.failed) == {"position box", "velocity box", "C4 upper (beta_bar >= 0)"}
+    assert not m
+    S_short = ViableSet.build(R2_BOUNDS, R2_BOX, 0.3)
+    assert S_short.contains([1.0, 0.0]).failed == ("norm inequality (eq. ptcuel_analytical_viable_set)",)
+    with pytest.raises(InputError, match="q"):
+        S.contains([0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("c4", ["t0", "qdot"])
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(data=st.data())
+def test_states_called_inside_satisfy_every_inequality(c4, data):
+    S = ViableSet.build(B3, BOX3, 0.6, c4_reading=c4, q_star=[0.2, 0.5, -0.5])
+    # a random state, pulled toward x_r by a random factor so that many draws land inside
+    scale = data.draw(st.floats(0.0, 1.0))
+    q = S.q_star + scale * (np.array(data.draw(st.lists(st.floats(-2.5, 2.5), min_size=3, max_size=3))) - S.q_star)
+    v = scale * np.array(data.draw(st.lists(st.floats(-1.2, 1.2), min_size=3, max_size=3)))
+    m = S.contains(q, v, atol=0.0)
+    ok = _inequalities(S, q, v, atol=0.0)
+    if m.inside:
+        assert all(ok.values())
+    assert set(m.failed) == {name for name, good in ok.items() if not good}
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(T1=st.floats(0.1, 5.0), dT=st.floats(0.0, 5.0), v=st.floats(0.0, 0.5))
+def test_larger_T_never_shrinks_the_radius(T1, dT, v):
+    q0 = np.array([v, 0.0])
+    try:
+        r1 = ViableSet.build(R2_BOUNDS, R2_BOX, T1).radius(q0).radius_rad
+    except InfeasibleError:
+        return  # infeasible at T1: nothing to compare
+    r2 = ViableSet.build(R2_BOUNDS, R2_BOX, T1 + dT).radius(q0).radius_rad
+    assert r2 >= r1 * (1 - 1e-12)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(u1=st.floats(14.0, 60.0), du=st.floats(0.0, 30.0), T=st.floats(0.1, 2.0))
+def test_larger_u_star_never_shrinks_the_radius(u1, du, T):
+    try:
+        r1 = ViableSet.build(R2_BOUNDS, R2_BOX, T, u_star_Nm=u1).radius().radius_rad
+    except InfeasibleError:
+        return
+    r2 = ViableSet.build(R2_BOUNDS, R2_BOX, T, u_star_Nm=u1 + du).radius().radius_rad
+    assert r2 >= r1 * (1 - 1e-12)
+
+
+def test_radius_closed_form_r2():
+    # T = 0.3: the norm inequality binds; r = T^2 (u* - eta)/(k3 M_max) with sigma = sigma_lower
+    S = ViableSet.build(R2_BOUNDS, R2_BOX, 0.3)
+    nu = math.sqrt(2) * math.pi / 3
+    s = 2 * max(nu, 15 / 8 / 0.3 * 2 * math.pi / 3 + math.pi / 3) / (4 * math.pi / 3)
+    eta = R2_BOUNDS.C_max * nu**2 + s * R2_BOUNDS.M_max * nu + R2_BOUNDS.G_max
+    r = 0.09 * (25 * math.sqrt(2) - eta) / (K3 * R2_BOUNDS.M_max)
+    res = S.radius()
+    assert res.limited_by == "norm inequality"
+    assert_allclose(res.radius_rad, r, rtol=1e-13)
+    # at T = 1.7 the box sets it: 2 pi / 3
+    res = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7).radius()
+    assert res.limited_by == "position box" and res.radius_rad == pytest.approx(2 * math.pi / 3, rel=1e-15)
+
+
+def test_ray_and_support_point_agree_with_cvxpy():
+    import cvxpy as cp
+
+    S = ViableSet.build(B3, BOX3, 0.6, q_star=[0.2, 0.5, -0.5], c4_reading="qdot")
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        d = rng.normal(size=6)
+        d /= np.linalg.norm(d)
+        t_closed = S.radius_along(d)
+        t = cp.Variable()
+        x = np.concatenate([S.q_star, np.zeros(3)]) + t * d
+        cons = [S._A @ x <= S._b, S.a_q * cp.norm(x[:3] - S.q_star) + S.a_v * cp.norm(x[3:]) <= S.rhs]
+        cp.Problem(cp.Maximize(t), cons).solve(solver=cp.CLARABEL)
+        assert_allclose(t_closed, t.value, rtol=1e-6)
+        sp = S.support_point(d)
+        assert S.contains(sp.q, sp.qdot, atol=1e-7).inside
+        # the support value bounds d.x over sampled members and over the ray's exit point
+        pts = S.sample(200, seed=1, full_space=True)
+        X = np.hstack([pts.q, pts.qdot])
+        assert np.all(X @ d <= sp.value + 1e-7)
+        exit_pt = np.concatenate([S.q_star, np.zeros(3)]) + t_closed * d
+        assert exit_pt @ d <= sp.value + 1e-7
+
+
+def test_chebyshev_ball_closed_form():
+    # symmetric box, q* at its centre: the largest ball in the slice is min(norm radius, box radius)
+    for T in (0.3, 1.7):
+        S = ViableSet.build(R2_BOUNDS, R2_BOX, T)
+        ball = S.chebyshev_ball()
+        assert_allclose(ball.radius, S.radius().radius_rad, rtol=1e-6)
+        assert_allclose(ball.center_q, [0.0, 0.0], atol=1e-6)
+    S = ViableSet.build(B3, BOX3, 0.6, q_star=[0.2, 0.5, -0.5])
+    ball = S.chebyshev_ball(full_space=True)
+    rng = np.random.default_rng(2)
+    u = rng.normal(size=(300, 6))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    X = np.concatenate([ball.center_q, ball.center_qdot]) + ball.radius * (1 - 1e-6) * u
+    assert all(S.contains(x[:3], x[3:], atol=1e-9).inside for x in X)
+
+
+def test_boundary_points_are_on_the_boundary():
+    S = ViableSet.build(B3, BOX3, 0.6, q_star=[0.2, 0.5, -0.5], c4_reading="qdot")
+    for full in (False, True):
+        pts = S.boundary_points(40, seed=9, full_space=full)
+        base = np.concatenate([S.q_star, np.zeros(3)])
+        for q, v in zip(pts.q, pts.qdot):
+            assert S.contains(q, v).inside
+            x = np.concatenate([q, v])
+            y = base + (x - base) * (1 + 1e-6)
+            assert not S.contains(y[:3], y[3:], atol=0.0).inside
+    again = S.boundary_points(40, seed=9, full_space=True)
+    assert_allclose(again.q, pts.q) and np.all(again.qdot == pts.qdot)
+
+
+def test_samples_are_inside_and_seeded():
+    S = ViableSet.build(R2_BOUNDS, R2_BOX, 0.3)
+    a, b = S.sample(50, seed=4), S.sample(50, seed=4)
+    assert np.array_equal(a.q, b.q)
+    assert all(S.contains(q, v).inside for q, v in zip(a.q, a.qdot))
+    f = S.sample(50, seed=4, full_space=True)
+    assert all(S.contains(q, v).inside for q, v in zip(f.q, f.qdot))
+
+
+def test_max_offset_distance_and_e_dd_against_sampling():
+    S = ViableSet.build(B3, BOX3, 0.6, q_star=[0.2, 0.5, -0.5])
+    pts = S.sample(4000, seed=3, full_space=True)
+    d = np.hypot(np.linalg.norm(pts.q - S.q_star, axis=1), np.linalg.norm(pts.qdot, axis=1))
+    assert d.max() <= S.max_distance() + 1e-12
+    assert d.max() >= 0.9 * S.max_distance()
+    rest = S.sample(4000, seed=3)
+    assert np.linalg.norm(rest.q - S.q_star, axis=1).max() <= S.max_offset() + 1e-12
+    e = K3 / 0.36 * np.linalg.norm(pts.q - S.q_star, axis=1) + K4 / 0.6 * np.linalg.norm(pts.qdot, axis=1)
+    assert e.max() <= S.e_dd_max() + 1e-12
+    assert_allclose(S.e_dd_max(), S.rhs)  # the norm inequality binds here
+    # the Theorem 1 evaluation in conditions gives the same maximum
+    assert_allclose(fc.theorem1(B3, BOX3, 0.6, q_star=[0.2, 0.5, -0.5]).e_dd_max, S.e_dd_max(), rtol=1e-14)
+
+
+def test_empty_set_says_why():
+    with pytest.raises(InfeasibleError, match="sigma_lower") as exc:
+        ViableSet.build(R2_BOUNDS, R2_BOX, 1.7, u_star_Nm=13.0)
+    assert "empty" in str(exc.value)
+    S = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7, u_star_Nm=13.0, allow_empty=True)
+    assert S.is_empty and "sigma_upper" in S.empty_reason
+    m = S.contains([0.0, 0.0])
+    assert not m.inside and m.failed[0].startswith("empty set")
+    with pytest.raises(InfeasibleError):
+        S.radius()
+    sr = fc.sigma_range(R2_BOUNDS, R2_BOX, 1.7)
+    S2 = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7, sigma=sr.upper, allow_empty=True)
+    assert S2.is_empty and "u* <= eta" in S2.empty_reason
+
+
+def test_speed_outside_the_set():
+    S = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7)
+    with pytest.raises(InfeasibleError, match="velocity box"):
+        S.radius([2.0, 0.0])
+    S_short = ViableSet.build(R2_BOUNDS, R2_BOX, 0.1)
+    with pytest.raises(InfeasibleError, match="rad/s are viable"):
+        S_short.radius([0.9, 0.9])
+
+
+def test_inequality_names_are_the_documented_ones():
+    S = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7)
+    assert set(S.contains([0.0, 0.0]).margins) == set(INEQUALITIES)
