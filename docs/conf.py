@@ -12,7 +12,9 @@ At the start of an HTML build this file
   ``FEASIBILITY_DOCS_RUN_EXAMPLES=always`` to run them all, ``never`` to skip
   them); a failing example is a build warning, so ``-W`` fails the build;
 * writes the reproduction table from the committed reports under
-  ``reports/`` (see ``docs/reproduction_table.py``).
+  ``reports/`` (see ``docs/reproduction_table.py``; set
+  ``FEASIBILITY_DOCS_REPORTS_DIR`` to read another directory), and the
+  ``--help`` texts of the commands for the CLI page.
 
 The pages render offline: MathJax is served from ``_static/mathjax`` by the
 ``sphinx-mathjax-offline`` extension. Cross-references to the Python, NumPy,
@@ -162,7 +164,8 @@ def write_reproduction(app) -> None:  # noqa: ANN001
     from sphinx.util import logging
 
     log = logging.getLogger(__name__)
-    for problem in reproduction_table.write(ROOT / "reports", DOCS / "_generated" / "reproduction_table.inc"):
+    reports = Path(os.environ.get("FEASIBILITY_DOCS_REPORTS_DIR", ROOT / "reports"))
+    for problem in reproduction_table.write(reports, DOCS / "_generated" / "reproduction_table.inc"):
         log.warning(f"reproduction table: {problem}")
 
 

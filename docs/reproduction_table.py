@@ -7,7 +7,11 @@ includes. It never fails on missing or unexpected files: without reports the
 fragment says they are not generated yet; a report without comparison
 records is listed by name.
 
-A report contributes comparison records from a list under one of the keys
+A report written by ``python -m feasibility.report --format json`` (or the
+``report.json`` of ``--out DIR``) contributes one record per printed Table II
+number from its ``table2`` rows (value under the primary reading, verdict,
+note) and its list of ``inconsistencies``. Any other report contributes
+comparison records from a list under one of the keys
 ``comparisons``, ``paper_comparison`` or ``reproduction`` (at top level or
 inside ``paper``), each a mapping with some of
 
@@ -84,10 +88,40 @@ def _cell(text: str) -> str:
     return text or " "
 
 
+_TABLE2_QUANTITIES = (
+    ("radius_deg", "||q(t0) - q*||", "deg"),
+    ("u_min_Nm", "u_min", "N m"),
+    ("d_bar_Nm", "d_bar", "N m"),
+)
+
+
+def _table2_records(data: dict[str, Any]) -> list[dict[str, str]]:
+    """Records from the ``table2`` list of a ``feasibility.report`` JSON (rows with a paper column only)."""
+    robot = data.get("robot", "?")
+    rows = []
+    for row in data.get("table2") or []:
+        if not isinstance(row, dict) or not isinstance(row.get("paper"), dict):
+            continue
+        for key, label, unit in _TABLE2_QUANTITIES:
+            details = (row.get("details") or {}).get(key) or {}
+            rows.append({
+                "quantity": label,
+                "where": f"Table II, {robot}, T = {_fmt(row.get('T_s'))} s",
+                "paper": _fmt(row["paper"].get(key)),
+                "toolkit": _fmt(row.get(key)),
+                "unit": unit,
+                "status": _fmt((row.get("verdict") or {}).get(key)),
+                "note": _fmt(details.get("note")),
+            })
+    return rows
+
+
 def records_of(data: Any) -> list[dict[str, str]] | None:
     """The comparison records of one parsed report (``None`` if it has none)."""
     if not isinstance(data, dict):
         return None
+    if isinstance(data.get("table2"), list):
+        return _table2_records(data) or None
     found = None
     for container in (data, data.get("paper") if isinstance(data.get("paper"), dict) else {}):
         for key in _KEYS:
@@ -225,6 +259,7 @@ def render(reports: Path, root: Path | None = None) -> str:
     out: list[str] = []
     without: list[str] = []
     unreadable: list[str] = []
+    inconsistencies: list[str] = []
     for path in files:
         rel = path.relative_to(root) if path.is_relative_to(root) else path
         try:
@@ -240,18 +275,44 @@ def render(reports: Path, root: Path | None = None) -> str:
         if isinstance(data, dict) and isinstance(data.get("robot"), str):
             title = f"{data['robot']} (``{rel}``)"
         out += [title, "~" * len(title), ""]
-        for key in ("generated", "created", "date", "version", "toolkit_version"):
-            if isinstance(data, dict) and key in data:
-                out += [f"{key}: {_cell(_fmt(data[key]))}", ""]
-                break
+        out += _context(data)
         out += _table(rows)
+        for item in data.get("inconsistencies") or [] if isinstance(data, dict) else []:
+            if isinstance(item, str) and item not in inconsistencies:
+                inconsistencies.append(item)
     if without:
         out += ["Reports without comparison records: " + ", ".join(f"``{w}``" for w in without) + ".", ""]
     if unreadable:
         out += ["Reports that are not valid JSON: " + ", ".join(f"``{u}``" for u in unreadable) + ".", ""]
     if not out:
         out = ["No report under ``reports/`` carries comparison records yet.", ""]
+    if inconsistencies:
+        title = "Inconsistencies of the paper found on the way"
+        out += [title, "~" * len(title), ""]
+        out += [f"* {_cell(item)}" for item in inconsistencies] + [""]
     return "\n".join(out)
+
+
+def _context(data: Any) -> list[str]:
+    """A few lines on how the report's numbers were obtained (box, bound guarantee, sigma)."""
+    if not isinstance(data, dict):
+        return []
+    facts = []
+    box = data.get("box")
+    if isinstance(box, dict) and box.get("name"):
+        facts.append(f"box ``{' '.join(str(box['name']).split())}``")
+    bounds = data.get("bounds")
+    if isinstance(bounds, dict) and bounds:
+        kinds = sorted({str(b.get("guarantee", "")).split(":")[0] for b in bounds.values() if isinstance(b, dict)})
+        facts.append(_cell("bound guarantees: " + ", ".join(k for k in kinds if k)))
+    if data.get("certified"):
+        facts.append("certified enclosures included")
+    if data.get("sigma_choice") is not None:
+        facts.append(_cell(f"sigma: {data['sigma_choice']}"))
+    for key in ("generated", "created", "date", "version", "toolkit_version"):
+        if key in data:
+            facts.append(_cell(f"{key}: {_fmt(data[key])}"))
+    return ["; ".join(facts) + ".", ""] if facts else []
 
 
 def _write_if_changed(path: Path, text: str) -> None:

@@ -120,3 +120,58 @@ def test_config_example_loads_as_documented() -> None:
         np.testing.assert_allclose(data["box"][field], values, rtol=0, atol=0, err_msg=field)
     # F is the URDF's viscous damping diag(0.2, 0.3, 0.1): its spectral norm is 0.3 exactly.
     assert data["bounds"]["F_max"]["value"] == pytest.approx(0.3, rel=1e-12)
+
+
+def _reproduction_module():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("reproduction_table", ROOT / "docs" / "reproduction_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _parse_rst_strictly(text: str) -> None:
+    """Parse reStructuredText with docutils, raising on any warning."""
+    import docutils.core
+    import docutils.utils
+
+    docutils.core.publish_doctree(text, settings_overrides={"halt_level": docutils.utils.Reporter.WARNING_LEVEL,
+                                                            "report_level": 5})
+
+
+def test_reproduction_table_without_reports_says_so(tmp_path: Path) -> None:
+    """No reports: the fragment says they are not generated yet, and is valid reStructuredText."""
+    text = _reproduction_module().render(tmp_path / "reports")
+    assert "not generated yet" in text
+    _parse_rst_strictly(text)
+
+
+def test_reproduction_table_from_a_report(tmp_path: Path) -> None:
+    """A report in the ``feasibility.report`` JSON layout becomes one row per printed Table II number."""
+    import json
+
+    report = {
+        "robot": "r2",
+        "box": {"name": "paper-comparison"},
+        "bounds": {"M_max": {"guarantee": "attained value: a lower estimate of the supremum"}},
+        "table2": [
+            {"T_s": 1.7, "radius_deg": 120.0, "u_min_Nm": 19.2, "d_bar_Nm": 16.1,
+             "paper": {"radius_deg": 30.0, "u_min_Nm": 13.3, "d_bar_Nm": 20.0},
+             "verdict": {"radius_deg": "not reproduced (nearest 120)", "u_min_Nm": "reproduced",
+                         "d_bar_Nm": "not reproduced"},
+             "details": {"radius_deg": {"note": "the box caps it; |x| * y_ M_"}}},
+            {"T_s": 9.0, "radius_deg": 1.0, "paper": None, "verdict": {}},
+        ],
+        "inconsistencies": ["eq. X mixes units", "eq. X mixes units"],
+    }
+    (tmp_path / "reports" / "r2").mkdir(parents=True)
+    (tmp_path / "reports" / "r2" / "report.json").write_text(json.dumps(report))
+    (tmp_path / "reports" / "broken.json").write_text("{not json")
+    text = _reproduction_module().render(tmp_path / "reports")
+    _parse_rst_strictly(text)
+    assert text.count("Table II, r2, T = 1.7 s") == 3  # radius, u_min, d_bar; the T = 9 row has no paper column
+    assert "T = 9" not in text
+    assert "not reproduced (nearest 120)" in text
+    assert text.count("eq. X mixes units") == 1
+    assert "broken.json" in text
