@@ -1,0 +1,650 @@
+"""The feasibility report: what the paper's theory guarantees for a robot, a box and T.
+
+``python -m feasibility.report --robot iiwa14`` prints the robot, the box, the
+dynamics bounds, :math:`u^*`, :math:`\\nu^+`, the :math:`\\sigma` range,
+:math:`T^*` (Lemma 1), and Table II of the paper (viable radius,
+:math:`u_{\\min}`, :math:`\\bar d`) computed by the toolkit beside the paper's
+numbers with a verdict per number, followed by the paper's inconsistencies
+found on the way.
+
+This module assembles and formats; the maths lives in
+:mod:`feasibility.bounds`, :mod:`feasibility.conditions`,
+:mod:`feasibility.viable_set` and :mod:`feasibility.table2`, the figures in
+:mod:`feasibility.plotting`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from . import conditions, paper, table2
+from .bounds import BoundSettings, DynamicsBounds, compute_bounds, format_bounds
+from .box import ConstraintBox
+from .dynamics import Dynamics
+from .errors import FeasibilityError, InfeasibleError, InputError
+from .robot import BUILTIN_ROBOTS, Robot
+
+__all__ = ["FeasibilityReport", "TPoint", "build_report", "render", "write_outputs", "main"]
+
+FORMATS = ("text", "markdown", "json", "latex", "csv")
+
+# Robot -> key of the paper's gains (feasibility.paper.GAINS) used for Theorem 2's epsilon.
+_PAPER_GAINS = {"r2": "r2-comparison", "r2-rods": "r2-comparison", "iiwa14": "iiwa14-tracking",
+                "ur5e": "ur5e-tracking", "fr3": "fr3-experiment"}
+
+
+@dataclass(frozen=True)
+class TPoint:
+    """Theorem 1 at one prescribed time (printed-formula reading), or why it fails.
+
+    Attributes
+    ----------
+    T_s
+        Prescribed time [s].
+    theorem1
+        The result, or ``None`` when the conditions fail.
+    radius
+        Largest :math:`\\|q(t_0) - q^*\\|` with :math:`\\dot q(t_0) = 0`, or ``None``.
+    error
+        The failed condition's message (what would make it feasible), or ``None``.
+    """
+
+    T_s: float
+    theorem1: conditions.Theorem1Result | None
+    radius: conditions.RadiusResult | None
+    error: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary."""
+        out: dict[str, Any] = {"T_s": self.T_s, "feasible": self.error is None, "error": self.error}
+        if self.theorem1 is not None:
+            t = self.theorem1
+            out.update(sigma=t.sigma, sigma_range=[t.sigma_range.lower, t.sigma_range.upper], eta_Nm=t.eta,
+                       rhs_rad_s2=t.rhs, e_dd_max=t.e_dd_max, u_min_Nm=t.u_min, d_bar_Nm=t.d_bar)
+        if self.radius is not None:
+            out.update(radius_deg=math.degrees(self.radius.radius_rad), radius_limited_by=self.radius.limited_by)
+        return out
+
+
+@dataclass(frozen=True)
+class FeasibilityReport:
+    """Everything the report shows, computed once; :func:`render` formats it.
+
+    Attributes
+    ----------
+    robot
+        The robot.
+    box
+        The constraint box.
+    bounds
+        The dynamics bounds.
+    system
+        The bound values the conditions use.
+    T_values
+        Prescribed times of the table [s].
+    sigma_choice
+        Where in :math:`[\\underline\\sigma, \\bar\\sigma)` :math:`\\sigma` is taken.
+    u_star, nu_plus
+        :math:`u^*` [N m] and :math:`\\nu^+` [rad/s].
+    header
+        :math:`u^*`, :math:`\\nu^+` against the paper's Table II header (paper robots only).
+    lemma
+        Lemma 1 (:math:`T^*`) with the :math:`\\epsilon` of Theorem 2 for ``gains``.
+    gains
+        Name and values of the gains behind :math:`\\epsilon`, or ``None``.
+    ultimate
+        Theorem 2's bounds for those gains.
+    points
+        Theorem 1 at each T.
+    rows
+        Table II rows (with the paper's values and verdicts where the paper has them).
+    sweep
+        T grid [s] and radius [deg], :math:`u_{\\min}`, :math:`\\bar d` [N m] along it (``None`` where infeasible).
+    inconsistencies
+        The paper's inconsistencies found on the way.
+    certified
+        Certified bound enclosures and the quantities from their upper ends, when asked for.
+    timings
+        Seconds per stage.
+    """
+
+    robot: Robot
+    box: ConstraintBox
+    bounds: DynamicsBounds
+    system: conditions.SystemBounds
+    T_values: tuple[float, ...]
+    sigma_choice: str
+    u_star: float
+    nu_plus: float
+    header: table2.HeaderCheck | None
+    lemma: conditions.Lemma1Result | None
+    lemma_error: str | None
+    gains: dict[str, Any] | None
+    ultimate: conditions.UltimateBound | None
+    points: tuple[TPoint, ...]
+    rows: tuple[table2.Table2Row, ...]
+    sweep: dict[str, list[float | None]]
+    inconsistencies: tuple[str, ...]
+    certified: dict[str, Any] | None = None
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def has_paper_table(self) -> bool:
+        """Whether the paper prints a Table II block for this robot."""
+        return any(row.paper is not None for row in self.rows)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON object of ``--format json``."""
+        bounds = self.bounds.to_dict()
+        out: dict[str, Any] = {
+            "robot": self.robot.name,
+            "urdf": str(self.robot.urdf_path),
+            "box": bounds["box"],
+            "bounds": bounds["bounds"],
+            "u_star": self.u_star,
+            "nu_plus": self.nu_plus,
+            "sigma_choice": self.sigma_choice,
+            "sigma_range": [
+                {"T_s": p.T_s, "lower": p.theorem1.sigma_range.lower, "upper": p.theorem1.sigma_range.upper}
+                if p.theorem1 is not None else {"T_s": p.T_s, "error": p.error}
+                for p in self.points
+            ],
+            "T_star": None if self.lemma is None else self.lemma.T_star_s,
+            "T_sufficient": None if self.lemma is None else self.lemma.T_sufficient_s,
+            "lemma1": None if self.lemma is None else _lemma_dict(self.lemma),
+            "lemma1_error": self.lemma_error,
+            "gains": self.gains,
+            "theorem2": None if self.ultimate is None else _dataclass_dict(self.ultimate),
+            "theorem1": [p.to_dict() for p in self.points],
+            "table2": [row.to_dict() for row in self.rows],
+            "sweep": self.sweep,
+            "inconsistencies": list(self.inconsistencies),
+            "timings_s": self.timings,
+        }
+        if self.header is not None:
+            out["table2_header"] = self.header.to_dict()
+        if self.certified is not None:
+            out["certified"] = self.certified
+        return out
+
+
+def _dataclass_dict(obj: Any) -> dict[str, Any]:
+    out = {}
+    for name in obj.__dataclass_fields__:
+        value = getattr(obj, name)
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        out[name] = value
+    return out
+
+
+def _lemma_dict(lemma: conditions.Lemma1Result) -> dict[str, Any]:
+    return _dataclass_dict(lemma)
+
+
+def _check_T_values(T_values: Sequence[Any]) -> tuple[float, ...]:
+    out = []
+    for T in T_values:
+        try:
+            value = float(T)
+        except (TypeError, ValueError):
+            raise InputError("T", T, "prescribed times must be numbers in seconds, e.g. --T 2.5 3.7") from None
+        if not math.isfinite(value) or value <= 0:
+            raise InputError("T", T, "a prescribed time must be a positive finite number of seconds")
+        out.append(value)
+    if not out:
+        raise InputError("T", list(T_values), "give at least one prescribed time")
+    return tuple(out)
+
+
+def default_T_values(robot: Robot, box: ConstraintBox, system: conditions.SystemBounds) -> tuple[float, ...]:
+    """The paper's Table II times for R2 and iiwa14; otherwise a sweep from the smallest feasible T."""
+    key = {"r2": "r2", "iiwa14": "iiwa14"}.get(robot.name) if robot.is_builtin else None
+    if key is not None:
+        return tuple(row.T_s.value for row in paper.TABLE2[key].rows)
+    T0 = _smallest_feasible_T(system, box)
+    return tuple(round(T0 * f, 3) for f in (1.0, 1.5, 2.0, 3.0))
+
+
+def _smallest_feasible_T(system: conditions.SystemBounds, box: ConstraintBox) -> float:
+    """Smallest T (to 1 %) at which Theorem 1's conditions hold at the box centre's reference."""
+    lo, hi = 1e-3, 1.0
+    while True:
+        try:
+            conditions.theorem1(system, box, hi)
+            break
+        except InfeasibleError as exc:
+            if hi > 1e4:
+                raise InfeasibleError("box", box.name, "Theorem 1's conditions fail for every T up to 1e4 s",
+                                      exc.fix) from exc
+            lo, hi = hi, hi * 2
+    for _ in range(40):
+        mid = math.sqrt(lo * hi)
+        try:
+            conditions.theorem1(system, box, mid)
+            hi = mid
+        except InfeasibleError:
+            lo = mid
+        if hi / lo < 1.01:
+            break
+    return hi
+
+
+def _theorem1_at(system: conditions.SystemBounds, box: ConstraintBox, T: float, sigma: str) -> TPoint:
+    try:
+        t1 = conditions.theorem1(system, box, T, sigma=sigma, qdot0_zero=True)
+        radius = conditions.largest_offset(system, box, T, sigma=sigma)
+        return TPoint(T, t1, radius)
+    except InfeasibleError as exc:
+        return TPoint(T, None, None, str(exc))
+
+
+def _sweep(system: conditions.SystemBounds, box: ConstraintBox, T_values: Sequence[float], sigma: str,
+           n: int = 41) -> dict[str, list[float | None]]:
+    T_lo, T_hi = 0.5 * min(T_values), 1.5 * max(T_values)
+    grid = np.linspace(T_lo, T_hi, n)
+    radius, u_min, d_bar = [], [], []
+    for T in grid:
+        p = _theorem1_at(system, box, float(T), sigma)
+        radius.append(None if p.radius is None else math.degrees(p.radius.radius_rad))
+        u_min.append(None if p.theorem1 is None else p.theorem1.u_min)
+        d_bar.append(None if p.theorem1 is None else p.theorem1.d_bar)
+    return {"T_s": [float(t) for t in grid], "radius_deg": radius, "u_min_Nm": u_min, "d_bar_Nm": d_bar}
+
+
+def build_report(
+    robot: Robot,
+    box: ConstraintBox | None = None,
+    T_values: Sequence[Any] | None = None,
+    *,
+    sigma: str = "lower",
+    bound_settings: BoundSettings | None = None,
+    epsilon: float | None = None,
+    certified: bool = False,
+    budget_s: float = 60.0,
+    progress: Callable[[str], None] | None = None,
+) -> FeasibilityReport:
+    """Compute every quantity of the report.
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    box
+        Constraint box (the robot's default when ``None``).
+    T_values
+        Prescribed times [s]; the paper's Table II times (R2, iiwa14) or a sweep when ``None``.
+    sigma
+        Where :math:`\\sigma` is taken in its range: ``"lower"`` (the printed choice
+        :math:`\\underline\\sigma`, default), ``"mid"`` or a number.
+    bound_settings
+        Settings of the bound search.
+    epsilon
+        :math:`\\epsilon` of Lemma 1 / Theorem 2; by default from the paper's gains for
+        the robot (0 for robots the paper gives no gains for: the most conservative T*).
+    certified
+        Also compute certified enclosures of the bounds and Theorem 1 from their upper ends.
+    budget_s
+        Time budget per certified bound [s].
+    progress
+        Callback for progress messages.
+    """
+    say = progress or (lambda msg: None)
+    timings: dict[str, float] = {}
+    box = box if box is not None else robot.default_box()
+    start = time.perf_counter()
+    say(f"loading dynamics of {robot.name}")
+    dyn = Dynamics.load(robot)
+    timings["dynamics"] = time.perf_counter() - start
+    start = time.perf_counter()
+    bounds = compute_bounds(dyn, box, bound_settings, progress=say)
+    timings["bounds"] = time.perf_counter() - start
+    system = conditions.SystemBounds.from_bounds(bounds, source="local optimisation (lower estimates)")
+    T_tuple = _check_T_values(T_values) if T_values is not None else default_T_values(robot, box, system)
+
+    start = time.perf_counter()
+    say("feasibility quantities (Lemma 1, Theorem 1, Theorem 2)")
+    gains_key = _PAPER_GAINS.get(robot.name) if robot.is_builtin else None
+    gains, ultimate = None, None
+    if epsilon is None and gains_key is not None:
+        g = paper.GAINS[gains_key]
+        ultimate = conditions.ultimate_bound(g.varpi, g.Kp)
+        epsilon = ultimate.epsilon
+        gains = {"name": gains_key, "Kp": list(g.Kp), "varpi": g.varpi, "varrho": g.varrho, "where": g.where,
+                 "epsilon": epsilon}
+    elif epsilon is None:
+        epsilon = 0.0
+        gains = {"name": None, "epsilon": 0.0, "where": "no gains given: epsilon = 0 (most conservative T*)"}
+    else:
+        gains = {"name": "user", "epsilon": float(epsilon)}
+    lemma, lemma_error = None, None
+    try:
+        lemma = conditions.lemma1(system, box, epsilon)
+    except FeasibilityError as exc:
+        lemma_error = str(exc)
+    points = tuple(_theorem1_at(system, box, T, sigma) for T in T_tuple)
+    if all(p.error is not None for p in points):
+        raise InfeasibleError("T", list(T_tuple), "Theorem 1's conditions fail at every prescribed time given",
+                              points[0].error or "")
+    rows = tuple(table2.table2_rows(robot.name if robot.is_builtin else "custom", system, box, list(T_tuple)))
+    header = table2.table2_header(robot.name, box) if robot.is_builtin and robot.name in ("r2", "iiwa14") else None
+    sweep = _sweep(system, box, T_tuple, sigma)
+    timings["theory"] = time.perf_counter() - start
+
+    cert = None
+    if certified:
+        start = time.perf_counter()
+        cert = _certified_part(dyn, box, bounds, T_tuple, sigma, budget_s, say)
+        timings["certified"] = time.perf_counter() - start
+    return FeasibilityReport(
+        robot=robot, box=box, bounds=bounds, system=system, T_values=T_tuple, sigma_choice=str(sigma),
+        u_star=conditions.u_star(box), nu_plus=conditions.nu_plus(box), header=header, lemma=lemma,
+        lemma_error=lemma_error, gains=gains, ultimate=ultimate, points=points, rows=rows, sweep=sweep,
+        inconsistencies=tuple(table2.inconsistencies()), certified=cert, timings=timings,
+    )
+
+
+def _certified_part(dyn: Dynamics, box: ConstraintBox, bounds: DynamicsBounds, T_values: Sequence[float],
+                    sigma: str, budget_s: float, say: Callable[[str], None]) -> dict[str, Any]:
+    from .certified import certify_bounds
+
+    say(f"certified enclosures (budget {budget_s:g} s per bound)")
+    cert = certify_bounds(dyn, box, bounds, budget_s=budget_s, progress=say)
+    upper = {name: cert[name].enclosure[1] for name in ("M_max", "C_max", "G_max", "F_max")}
+    upper["M_min"] = cert["M_min"].enclosure[0]
+    system = conditions.SystemBounds(**upper)
+    points = [_theorem1_at(system, box, T, sigma) for T in T_values]
+    return {
+        "bounds": {name: c.to_dict() for name, c in cert.items()},
+        "all_certified": all(c.certified for c in cert.values()),
+        "theorem1": [p.to_dict() for p in points],
+    }
+
+
+# --- formatting -----------------------------------------------------------------------------
+
+def _fmt(x: float | None, digits: int = 1) -> str:
+    return "—" if x is None else f"{x:.{digits}f}"
+
+
+def _verdict_word(text: str) -> str:
+    return text if len(text) < 90 else text[:87] + "..."
+
+
+def _table2_records(report: FeasibilityReport) -> list[dict[str, Any]]:
+    records = []
+    for row in report.rows:
+        d = row.to_dict()
+        rec = {"T_s": d["T_s"]}
+        for key, digits in (("radius_deg", 1), ("u_min_Nm", 1), ("d_bar_Nm", 1)):
+            ours = d[key]
+            theirs = (d.get("paper") or {}).get(key)
+            rec[key] = ours
+            rec[f"paper_{key}"] = theirs
+            rec[f"diff_{key}"] = None if (ours is None or theirs is None) else ours - theirs
+            rec[f"verdict_{key}"] = (d.get("verdict") or {}).get(key, "no paper value")
+        records.append(rec)
+    return records
+
+
+def _markdown_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def _sections(report: FeasibilityReport) -> list[tuple[str, list[str]]]:
+    """Title and body lines of each section, shared by text and markdown."""
+    r, box = report.robot, report.box
+    secs: list[tuple[str, list[str]]] = []
+    desc = BUILTIN_ROBOTS[r.name][2] if r.is_builtin else "user robot description"
+    secs.append(("Robot", [
+        f"{r.name}: {desc}", f"description file: {r.urdf_path.name}, {r.n} joints, gravity {r.gravity_m_s2} m/s^2",
+        f"viscous damping: {', '.join(f'{x:g}' for x in r.damping)} N m s/rad",
+    ]))
+    box_rows = [[name, f"{math.degrees(box.theta_min[i]):.1f}", f"{math.degrees(box.theta_max[i]):.1f}",
+                 f"{box.nu_min[i]:.4g}", f"{box.nu_max[i]:.4g}", f"{box.u_min[i]:.4g}", f"{box.u_max[i]:.4g}"]
+                for i, name in enumerate(box.joint_names)]
+    secs.append((f"Constraint box '{box.name}'", [f"source: {box.source}", "TABLE",
+                 _markdown_table(["joint", "θ− [deg]", "θ+ [deg]", "ν− [rad/s]", "ν+ [rad/s]", "u− [N m]", "u+ [N m]"],
+                                 box_rows)]))
+    secs.append(("Dynamics bounds", [
+        "Found by seeded Sobol sampling and multi-start IPOPT: each value is attained at the configuration shown, "
+        "so a supremum is estimated from below and an infimum from above, not certified.",
+        "PRE", format_bounds(report.bounds)]))
+    lines = [f"u* = min(‖u−‖, ‖u+‖) = {report.u_star:.4g} N m (Lemma 1)",
+             f"ν+ = ‖ν_q+‖ = {report.nu_plus:.5g} rad/s (Section III)"]
+    if report.header is not None:
+        h = report.header
+        lines.append(f"paper's Table II header: u* = {h.paper_u_star.text} N m ({h.u_star_verdict}), "
+                     f"ν+ = {h.paper_nu_plus.text} rad/s ({h.nu_plus_verdict})")
+    for p in report.points:
+        if p.theorem1 is not None:
+            sr = p.theorem1.sigma_range
+            lines.append(f"T = {p.T_s:g} s: σ range [{sr.lower:.4g}, {sr.upper:.4g}) 1/s, σ = {p.theorem1.sigma:.4g} "
+                         f"({report.sigma_choice}), η = {p.theorem1.eta:.4g} N m")
+        else:
+            lines.append(f"T = {p.T_s:g} s: infeasible: {p.error}")
+    if report.lemma is not None:
+        L = report.lemma
+        g = report.gains or {}
+        lines.append(f"T* (Lemma 1) = {L.T_star_s:.4g} s with ε = {L.epsilon:.4g} from gains {g.get('name')}; "
+                     f"f̄ = {L.f_bar:.4g}, ḡ = {L.g_bar:.4g}; the Appendix's sufficient T = {L.T_sufficient_s:.4g} s")
+        lines.append(f"distance to the ε-set: {L.how}")
+        if L.T_star_s == 0.0:
+            lines.append("T* = 0: the ε-ball of Theorem 2 with these gains contains the whole state box, "
+                         "so Lemma 1 puts no lower limit on T (the printed gains make ε very loose)")
+    else:
+        lines.append(f"T* (Lemma 1): not available: {report.lemma_error}")
+    if report.ultimate is not None:
+        u = report.ultimate
+        lines.append(f"Theorem 2 with the paper's gains: ‖e‖ < ϖ/Kp_min = {math.degrees(u.e_bound_rad):.3g} deg, "
+                     f"‖ė‖ < ϖ(1 + Kp_max/Kp_min) = {u.e_dot_bound_rad_s:.4g} rad/s, ε = {u.epsilon:.4g}")
+    secs.append(("Feasibility quantities", lines))
+
+    recs = _table2_records(report)
+    has_paper = report.has_paper_table
+    headers = ["T [s]", "radius [deg]", "u_min [N m]", "d̄ [N m]"]
+    if has_paper:
+        headers = ["T [s]", "quantity", "toolkit", "paper", "diff", "verdict"]
+        body = []
+        for rec in recs:
+            for key, label in (("radius_deg", "radius [deg]"), ("u_min_Nm", "u_min [N m]"), ("d_bar_Nm", "d̄ [N m]")):
+                body.append([f"{rec['T_s']:g}", label, _fmt(rec[key], 2), _fmt(rec[f"paper_{key}"], 1),
+                             _fmt(rec[f"diff_{key}"], 2), _verdict_word(rec[f"verdict_{key}"])])
+    else:
+        body = [[f"{rec['T_s']:g}", _fmt(rec["radius_deg"], 2), _fmt(rec["u_min_Nm"], 2), _fmt(rec["d_bar_Nm"], 2)]
+                for rec in recs]
+    note = [
+        "Reading used for the toolkit column: the formulas as printed (σ = σ_, ν+ = ‖ν_q+‖, derived TBG "
+        "constants, radius capped by the position box, q̇(t0) = 0, q* = 0). Verdicts: 'reproduced' means "
+        "within half a unit of the paper's last printed digit; alternative readings tried are in the JSON output.",
+        "TABLE", _markdown_table(headers, body)]
+    secs.append(("Table II", note))
+    if report.certified is not None:
+        c = report.certified
+        lines = [f"all bounds certified: {c['all_certified']}"]
+        for name, d in c["bounds"].items():
+            lines.append(f"{name}: enclosure [{d['enclosure'][0]:.6g}, {d['enclosure'][1]:.6g}], gap {d['gap']:.2%}, "
+                         f"certified {d['certified']}")
+        for p in c["theorem1"]:
+            if p.get("feasible"):
+                lines.append(f"T = {p['T_s']:g} s from certified upper ends: radius {p.get('radius_deg', float('nan')):.2f} deg, "
+                             f"u_min {p['u_min_Nm']:.2f} N m, d̄ {p['d_bar_Nm']:.2f} N m")
+            else:
+                lines.append(f"T = {p['T_s']:g} s from certified upper ends: infeasible: {p['error']}")
+        secs.append(("Certified mode", lines))
+    secs.append(("Inconsistencies of the paper found on the way", [f"- {s}" for s in report.inconsistencies]))
+    return secs
+
+
+def render(report: FeasibilityReport, fmt: str = "text") -> str:
+    """Format the report as ``text``, ``markdown``, ``json``, ``latex`` or ``csv``."""
+    if fmt not in FORMATS:
+        raise InputError("--format", fmt, f"choose one of {', '.join(FORMATS)}")
+    if fmt == "json":
+        from .cli import dump_json
+
+        return dump_json(report.to_dict())
+    if fmt == "csv":
+        recs = _table2_records(report)
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=list(recs[0]))
+        writer.writeheader()
+        for rec in recs:
+            writer.writerow({k: ("" if v is None else v) for k, v in rec.items()})
+        return buf.getvalue()
+    if fmt == "latex":
+        return _latex(report)
+    out = []
+    for title, lines in _sections(report):
+        out.append(f"## {title}" if fmt == "markdown" else f"{title}\n{'=' * len(title)}")
+        mode = None
+        for line in lines:
+            if line in ("TABLE", "PRE"):
+                mode = line
+                continue
+            if mode == "PRE":
+                out.append(f"```\n{line}\n```" if fmt == "markdown" else line)
+            elif mode == "TABLE" and fmt == "text":
+                out.append(_text_table(line))
+            else:
+                out.append(line if fmt == "markdown" or line.startswith("|") else line)
+            mode = None
+        out.append("")
+    return "\n".join(out)
+
+
+def _text_table(md: str) -> str:
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in md.splitlines() if not line.startswith("|---")]
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def _latex(report: FeasibilityReport) -> str:
+    recs = _table2_records(report)
+    lines = ["% Table II as computed by the toolkit (printed-formula reading) beside the paper's values",
+             "\\begin{tabular}{|c|c|c|c|c|}", "\\hline",
+             "$T$ [s] & quantity & toolkit & paper & verdict \\\\ \\hline"]
+    for rec in recs:
+        for key, label in (("radius_deg", "radius [deg]"), ("u_min_Nm", "$u_{\\min}$ [N m]"),
+                           ("d_bar_Nm", "$\\bar d$ [N m]")):
+            verdict = rec[f"verdict_{key}"].split(" (")[0]
+            lines.append(f"{rec['T_s']:g} & {label} & {_fmt(rec[key], 2)} & {_fmt(rec[f'paper_{key}'], 1)} & "
+                         f"{verdict} \\\\ \\hline")
+    lines.append("\\end{tabular}")
+    return "\n".join(lines) + "\n"
+
+
+def write_outputs(report: FeasibilityReport, out_dir: Path, progress: Callable[[str], None] | None = None) -> list[Path]:
+    """Write ``report.md``, ``report.json``, ``table2.csv``, ``table2.tex`` and the figures into ``out_dir``."""
+    from . import plotting
+
+    say = progress or (lambda msg: None)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, fmt in (("report.md", "markdown"), ("report.json", "json"), ("table2.csv", "csv"),
+                      ("table2.tex", "latex")):
+        path = out_dir / name
+        path.write_text(render(report, fmt))
+        written.append(path)
+    say("figures")
+    sw = report.sweep
+    T = np.array(sw["T_s"])
+    rad = np.array([np.nan if x is None else x for x in sw["radius_deg"]])
+    umin = np.array([np.nan if x is None else x for x in sw["u_min_Nm"]])
+    dbar = np.array([np.nan if x is None else x for x in sw["d_bar_Nm"]])
+    paper_rows = [row for row in report.rows if row.paper is not None]
+    pT = [row.T_s for row in paper_rows]
+    fig = plotting.plot_radius_vs_T(T, rad, label="toolkit (formula as printed, box cap)", paper_T_s=pT,
+                                    paper_radius_deg=[row.paper.radius_deg.value for row in paper_rows],
+                                    title=f"{report.robot.name}: viable radius, q̇(t0) = 0")
+    written.append(plotting.save(fig, out_dir / "radius_vs_T.png"))
+    fig = plotting.plot_authority_vs_T(T, umin, dbar, report.u_star, paper_T_s=pT,
+                                       paper_u_min_Nm=[row.paper.u_min_Nm.value for row in paper_rows],
+                                       paper_d_bar_Nm=[row.paper.d_bar_Nm.value for row in paper_rows],
+                                       title=f"{report.robot.name}: u_min and d̄ (Theorem 1)")
+    written.append(plotting.save(fig, out_dir / "authority_vs_T.png"))
+    if report.robot.n == 2:
+        written.append(_region_figure(report, out_dir, plotting))
+    return written
+
+
+def _region_figure(report: FeasibilityReport, out_dir: Path, plotting: Any) -> Path:
+    from .viable_set import ViableSet
+
+    box = report.box
+    q1 = np.linspace(box.theta_min[0], box.theta_max[0], 121)
+    q2 = np.linspace(box.theta_min[1], box.theta_max[1], 121)
+    T = min(report.T_values)
+    vs = ViableSet.build(report.system, box, T, sigma=report.sigma_choice, allow_empty=True)
+    inside = np.array([[bool(vs.contains(np.array([a, b]), np.zeros(2))) for a in q1] for b in q2])
+    circles = {}
+    for row in report.rows:
+        if row.paper is not None:
+            circles[f"paper, T = {row.T_s:g} s"] = row.paper.radius_deg.value
+    fig = plotting.plot_viable_region_2d(
+        np.degrees(q1), np.degrees(q2), inside, box_deg=(np.degrees(box.theta_min), np.degrees(box.theta_max)),
+        circles_deg=circles, title=f"{report.robot.name}: S(T = {T:g} s; u*) at q̇(t0) = 0 (toolkit) and paper radii")
+    return plotting.save(fig, out_dir / "viable_region.png")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m feasibility.report --robot NAME [--T ...] [--format ...] [--out DIR]``."""
+    from .cli import add_robot_arguments, load_config, progress_printer, robot_and_box
+
+    parser = argparse.ArgumentParser(prog="python -m feasibility.report", description=__doc__.split("\n")[0])
+    add_robot_arguments(parser)
+    parser.add_argument("--T", nargs="+", metavar="T_S", help="prescribed times [s] (default: the paper's or a sweep)")
+    parser.add_argument("--format", default="text", help=f"output format: {', '.join(FORMATS)}")
+    parser.add_argument("--out", type=Path, help="directory for the tables and figures")
+    parser.add_argument("--sigma", default="lower", help="sigma within its range: lower (printed), mid, or a number")
+    parser.add_argument("--epsilon", type=float, help="epsilon of Lemma 1 (default: from the paper's gains)")
+    parser.add_argument("--samples", type=int, default=BoundSettings.n_samples, help="Sobol samples for the bounds")
+    parser.add_argument("--starts", type=int, default=BoundSettings.n_starts, help="IPOPT starts per bound")
+    parser.add_argument("--seed", type=int, default=0, help="sampling seed")
+    parser.add_argument("--certified", action="store_true", help="add certified bounds and the quantities from them")
+    parser.add_argument("--budget-s", type=float, default=60.0, help="time budget per certified bound [s]")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+    args = parser.parse_args(argv)
+    if args.format not in FORMATS:
+        raise InputError("--format", args.format, f"choose one of {', '.join(FORMATS)}")
+    config = load_config(args.config)
+    robot, box = robot_and_box(args, config)
+    rep_cfg = config.get("report", {})
+    T_values = args.T if args.T is not None else rep_cfg.get("T")
+    sigma: Any = args.sigma
+    if sigma not in ("lower", "mid"):
+        try:
+            sigma = float(sigma)
+        except ValueError:
+            raise InputError("--sigma", sigma, "give 'lower', 'mid' or a number in 1/s") from None
+    say = progress_printer(not args.quiet)
+    report = build_report(
+        robot, box, T_values, sigma=sigma, epsilon=args.epsilon,
+        bound_settings=BoundSettings(args.samples, args.starts, args.seed),
+        certified=args.certified, budget_s=args.budget_s, progress=say,
+    )
+    print(render(report, args.format))
+    if args.out is not None:
+        for path in write_outputs(report, args.out, say):
+            say(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    from .cli import run_cli
+
+    sys.exit(run_cli(main))

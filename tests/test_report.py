@@ -1,0 +1,95 @@
+"""The report CLI: JSON schema, formats, written outputs and bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from feasibility.report import build_report, render, write_outputs
+from feasibility.robot import Robot
+from feasibility.bounds import BoundSettings
+
+FAST = BoundSettings(n_samples=512, n_starts=3)
+
+
+@pytest.fixture(scope="module")
+def r2_report():
+    return build_report(Robot.from_name("r2"), bound_settings=FAST)
+
+
+def test_json_has_the_documented_keys(r2_report) -> None:
+    data = json.loads(render(r2_report, "json"))
+    for key in ("bounds", "u_star", "nu_plus", "sigma_range", "T_star", "table2", "inconsistencies"):
+        assert key in data
+    assert set(data["bounds"]) == {"M_max", "M_min", "m_max", "m_min", "C_max", "G_max", "F_max"}
+    # Table II header of the paper: u* = 35.4 N m, nu+ = 1.4810 rad/s (R2 block).
+    assert data["u_star"] == pytest.approx(35.4, abs=0.05)
+    assert data["nu_plus"] == pytest.approx(1.4810, abs=5e-5)
+    assert [row["T_s"] for row in data["table2"]] == [1.7, 2.7, 3.2]  # paper's Table II times
+    for row in data["table2"]:
+        assert {"T_s", "radius_deg", "u_min_Nm", "d_bar_Nm", "paper", "verdict"} <= set(row)
+        assert set(row["paper"]) >= {"radius_deg", "u_min_Nm", "d_bar_Nm"}
+        for key in ("radius_deg", "u_min_Nm", "d_bar_Nm"):
+            assert row[key] is None or math.isfinite(row[key])
+
+
+@pytest.mark.parametrize("fmt", ["text", "markdown", "latex", "csv"])
+def test_formats_render_table2(r2_report, fmt: str) -> None:
+    out = render(r2_report, fmt)
+    assert "nan" not in out.lower()
+    assert "1.7" in out and "3.2" in out
+    if fmt == "csv":
+        header = out.splitlines()[0].split(",")
+        assert header[:3] == ["T_s", "radius_deg", "paper_radius_deg"]
+        assert len(out.strip().splitlines()) == 4
+
+
+def test_write_outputs(r2_report, tmp_path: Path) -> None:
+    written = {p.name for p in write_outputs(r2_report, tmp_path)}
+    assert {"report.md", "report.json", "table2.csv", "table2.tex", "radius_vs_T.png", "authority_vs_T.png",
+            "viable_region.png"} <= written
+    assert (tmp_path / "radius_vs_T.png").stat().st_size > 1000
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "feasibility.report", "--quiet", "--samples", "256", "--starts", "2",
+                           *args], capture_output=True, text=True)
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (("--robot", "r2", "--T", "0"), "positive"),
+        (("--robot", "r2", "--T", "-1.5"), "positive"),
+        (("--robot", "r2", "--T", "abc"), "must be numbers"),
+        (("--robot", "r2", "--T", "0.01"), "T > "),  # below the smallest feasible T: the message names it
+        (("--robot", "r2", "--u-max", "1", "--u-min", "-1"), "u* > "),  # too little authority: names the u* needed
+        (("--robot", "r2", "--format", "yaml"), "choose one of"),
+    ],
+)
+def test_cli_bad_input(args: tuple[str, ...], needle: str) -> None:
+    proc = _cli(*args)
+    assert proc.returncode == 2, proc.stdout
+    assert "Traceback" not in proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and needle in errors[0]
+
+
+def test_cli_user_urdf_sweep(tmp_path: Path) -> None:
+    # A user description without paper numbers: a default T sweep from the smallest feasible T.
+    robot_file = Path(__file__).resolve().parents[1] / "feasibility" / "robots" / "r2_rods.urdf"
+    proc = _cli("--urdf", str(robot_file), "--gravity", "9.8")
+    # Its own limits (10 rad/s) leave no sigma range at any T: a clear error, not an empty table.
+    assert proc.returncode == 2 and "fail for every T" in proc.stderr
+    proc = _cli("--urdf", str(robot_file), "--gravity", "9.8", "--nu-min=-1", "--nu-max", "1", "--format", "json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert len(data["table2"]) == 4
+    assert all(row["paper"] in (None, {}) or all(v is None for v in row["paper"].values()) for row in data["table2"])
+    Ts = [row["T_s"] for row in data["table2"]]
+    assert Ts == sorted(Ts)
