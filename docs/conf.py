@@ -74,6 +74,7 @@ language = "en"
 # -- autodoc / autosummary / numpydoc -------------------------------------------
 autosummary_generate = True
 autosummary_imported_members = False
+autosummary_ignore_module_all = False  # the summary tables list what automodule documents: __all__
 autodoc_member_order = "bysource"
 autodoc_typehints = "signature"
 autodoc_preserve_defaults = True
@@ -194,7 +195,13 @@ def write_cli_help(app) -> None:  # noqa: ANN001
             target.write_text(text)
 
 
+def drop_object_base(app, name, obj, options, bases) -> None:  # noqa: ANN001
+    """Do not print "Bases: object" under every class."""
+    bases[:] = [b for b in bases if b is not object]
+
+
 def setup(app):  # noqa: ANN001, ANN201
+    app.connect("autodoc-process-bases", drop_object_base)
     app.connect("builder-inited", write_cli_help)
     app.connect("builder-inited", write_reproduction)
     app.connect("builder-inited", run_examples)
