@@ -21,7 +21,8 @@ What must be documented
       dataclass), every constructor parameter, in the ``Parameters`` or
       ``Attributes`` section of the class docstring or the ``Parameters``
       section of ``__init__``'s docstring. A subclass that inherits its
-      constructor is documented by its base.
+      constructor is documented by its base; a constructor that a library
+      writes into the class (``typing.Protocol``'s placeholder) is not checked.
 
 The one exclusion
     ``main`` functions of command-line modules whose only parameter is
@@ -125,6 +126,8 @@ def check_class(cls: type, qualname: str) -> list[str]:
         problems.append(f"{qualname}: no docstring")
         raw = ""
     ctor = _own_constructor(cls)
+    if ctor is not None and getattr(ctor, "__module__", None) != cls.__module__:
+        ctor = None  # written by a library for the class (typing.Protocol's placeholder __init__)
     if ctor is not None:
         params = _signature_params(ctor, drop_first=True)
         if params:
@@ -393,6 +396,19 @@ def test_checker_fails_on_undocumented_method_parameter() -> None:
 def test_checker_skips_inherited_constructor() -> None:
     """A class without its own constructor has no constructor parameters to document."""
     assert check_class(_Subclass, "C") == []
+
+
+def test_checker_skips_protocol_placeholder_constructor() -> None:
+    """``typing.Protocol`` puts a generic ``__init__(*args, **kwargs)`` into the class: not the author's to document."""
+    from typing import Protocol
+
+    class _Proto(Protocol):
+        """A structural type."""
+
+        def f(self) -> int:
+            """A method without parameters."""
+
+    assert check_class(_Proto, "P") == []
 
 
 def test_cli_main_with_only_argv_is_excluded() -> None:
