@@ -1217,7 +1217,8 @@ def smallest_T(bounds: SystemBounds, box: ConstraintBox, offset_rad: float, *, q
         candidates = {"norm inequality": T_norm, "sigma range": T_sig, "Lemma 1": T_floor}
         limited_by = max(candidates, key=candidates.get)
         T_res = candidates[limited_by]
-        s_res = 2.0 * max(nu, k.k2 * delta / T_res + v_inf) / theta if T_res > 0 else math.inf
+        # at T = 0 (a zero offset and speed with nothing else binding) report the large-T limit of sigma_lower
+        s_res = 2.0 * max(nu, k.k2 * delta / T_res + v_inf) / theta if T_res > 0 else s_inf
         return TimeResult(offset_rad=r, qdot0_norm=v, T_s=T_res, sigma=s_res, limited_by=limited_by,
                           how="sigma = sigma_lower(T); root of the norm inequality by brentq")
     if isinstance(sigma, str):

@@ -380,7 +380,7 @@ def evaluate(bounds: SystemBounds, box: ConstraintBox, T_s: float, reading: Read
         return out
     sigma = sr.lower if reading.sigma == "lower" else sr.mid
     a_q, a_v = k.k3 / T**2, k.k4 / T
-    r_box = float(np.min(np.minimum(box.theta_max - q, box.theta_min * -1.0 + q)))
+    r_box = float(np.min(np.minimum(box.theta_max - q, q - box.theta_min)))
     D_q = float(np.linalg.norm(np.maximum(box.theta_max - q, q - box.theta_min)))
     D_v = float(np.linalg.norm(np.maximum(box.nu_max, -box.nu_min)))
     eta_box = eta(bounds, box, sigma)

@@ -68,7 +68,6 @@ from .conditions import (
     _positive_float,
     check_T,
     eta,
-    nu_plus,
     reference_point,
     sigma_range,
     u_star,

@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import math
 
-import numpy as np
 import pytest
 import sympy as sp
 from test_conditions import G_MAX_TEXTBOOK, M_MAX, R2_BOUNDS, R2_BOUNDS_SCRIPT, R2_BOX
