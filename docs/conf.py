@@ -5,7 +5,7 @@ Build the pages with::
     sphinx-build -W --keep-going -b html docs docs/_build/html
     sphinx-build -W -b doctest docs docs/_build/doctest
 
-At the start of an HTML build this file
+At the start of a build this file
 
 * runs the example scripts of ``docs/examples/`` whose figures under
   ``docs/_static/examples/`` are missing or older than the script (set
@@ -99,7 +99,11 @@ mathjax3_config = {
 }
 
 # -- doctest -------------------------------------------------------------------
-doctest_global_setup = """
+# Doctests run from the repository root, so that paths such as
+# docs/examples/my_arm.urdf resolve as they do on the command line.
+doctest_global_setup = f"""
+import os
+os.chdir({str(ROOT)!r})
 import numpy as np
 np.set_printoptions(precision=6, suppress=True)
 """
@@ -125,19 +129,17 @@ EXAMPLE_OUT = DOCS / "_static" / "examples"
 def _stale(script: Path) -> bool:
     """Whether the figures of ``script`` are missing or older than it."""
     figures = sorted(EXAMPLE_OUT.glob(f"{script.stem}*.png"))
-    if not figures:
+    if not figures or not (EXAMPLE_OUT / f"{script.stem}.txt").exists():
         return True
     newest_input = max(script.stat().st_mtime, *(p.stat().st_mtime for p in (ROOT / "feasibility").glob("*.py")))
     return min(p.stat().st_mtime for p in figures) < newest_input
 
 
 def run_examples(app) -> None:  # noqa: ANN001
-    """Run the example scripts whose figures are stale (HTML builds only)."""
+    """Run the example scripts whose figures are stale (every builder: the pages include their output)."""
     from sphinx.util import logging
 
     log = logging.getLogger(__name__)
-    if app.builder.format != "html":
-        return
     mode = os.environ.get("FEASIBILITY_DOCS_RUN_EXAMPLES", "stale")
     if mode == "never":
         log.info("examples: not run (FEASIBILITY_DOCS_RUN_EXAMPLES=never)")

@@ -1,0 +1,106 @@
+"""From a user's URDF to a viable set of initial conditions (the worked example of the user guide).
+
+Loads ``docs/examples/my_arm.urdf`` with the box of ``docs/examples/my_arm.toml``,
+computes the bounds of its dynamics, applies Theorem 1 at a few prescribed
+times, and draws the slice :math:`q_1 = 0,\\ \\dot q(t_0) = 0` of the viable
+set :math:`\\mathcal S(T;u^*)` in the shoulder-elbow plane, with the largest
+ball about :math:`q^* = 0` that it contains.
+
+Run as ``python docs/examples/worked_example.py [OUTDIR]``; the figure is
+written to ``OUTDIR/worked_example.png`` (default ``docs/_static/examples``).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import tomllib
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from feasibility.bounds import BoundSettings, compute_bounds  # noqa: E402
+from feasibility.box import ConstraintBox  # noqa: E402
+from feasibility.conditions import SystemBounds, theorem1  # noqa: E402
+from feasibility.dynamics import Dynamics  # noqa: E402
+from feasibility.errors import InfeasibleError  # noqa: E402
+from feasibility.robot import Robot  # noqa: E402
+from feasibility.viable_set import ViableSet  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+T_VALUES_S = (0.15, 0.25, 0.5)  # prescribed times [s]
+GRID = 101  # points per joint of the slice
+
+
+def load_robot_and_box() -> tuple[Robot, ConstraintBox]:
+    """The robot and box that ``my_arm.toml`` describes (the same layering as ``--config``)."""
+    config = tomllib.loads((HERE / "my_arm.toml").read_text())
+    robot = Robot.from_urdf(HERE / "my_arm.urdf", gravity_m_s2=config["robot"]["gravity"])
+    table = {k: v for k, v in config["box"].items() if k != "preset"}
+    box = ConstraintBox.from_mapping(table, robot.n, base=robot.box(config["box"]["preset"]),
+                                     joint_names=robot.joint_names)
+    return robot, box
+
+
+def main(out_dir: Path) -> Path:
+    robot, box = load_robot_and_box()
+    fmt = lambda a: "[" + ", ".join(f"{x:g}" for x in a) + "]"  # noqa: E731
+    print(f"robot {robot.name}: {robot.n} joints {robot.joint_names}, damping {fmt(robot.damping)} N m s/rad")
+    print(f"box {box.name!r}: |q| <= {fmt(box.theta_max)} rad, |qdot| <= {fmt(box.nu_max)} rad/s, "
+          f"|u| <= {fmt(box.u_max)} N m")
+
+    bounds = compute_bounds(Dynamics.load(robot), box, BoundSettings(n_samples=2048, n_starts=8, seed=0))
+    for name, value in bounds.values().items():
+        print(f"  {name:6s} = {value:10.5g}   ({getattr(bounds, name).guarantee})")
+    system = SystemBounds.from_bounds(bounds, source="sampled + local optimum (estimates)")
+
+    print(f"{'T [s]':>6s} {'sigma [1/s]':>12s} {'eta [N m]':>10s} {'radius [deg]':>13s} {'limited by':>16s} "
+          f"{'u_min [N m]':>12s} {'d_bar [N m]':>12s}")
+    sets: dict[float, ViableSet] = {}
+    for T in T_VALUES_S:
+        try:
+            result = theorem1(system, box, T, qdot0_zero=True)
+            vs = ViableSet.build(system, box, T)
+        except InfeasibleError as exc:
+            print(f"{T:6.2f}  infeasible: {exc}")
+            continue
+        r = vs.radius()
+        sets[T] = vs
+        print(f"{T:6.2f} {result.sigma:12.4g} {result.eta:10.4g} {math.degrees(r.radius_rad):13.2f} "
+              f"{r.limited_by:>16s} {result.u_min:12.4g} {result.d_bar:12.4g}")
+
+    q2 = np.linspace(box.theta_min[1], box.theta_max[1], GRID)
+    q3 = np.linspace(box.theta_min[2], box.theta_max[2], GRID)
+    fig, ax = plt.subplots(figsize=(6.4, 5.4))
+    colours = plt.cm.viridis(np.linspace(0.15, 0.85, max(len(sets), 1)))
+    for colour, (T, vs) in zip(colours, sorted(sets.items(), reverse=True)):
+        inside = np.array([[vs.contains(np.array([0.0, a, b]), np.zeros(3)).inside for a in q2] for b in q3])
+        ax.contourf(np.degrees(q2), np.degrees(q3), inside.astype(float), levels=[0.5, 1.5], colors=[colour],
+                    alpha=0.45)
+        ax.contour(np.degrees(q2), np.degrees(q3), inside.astype(float), levels=[0.5], colors=[colour])
+        r = math.degrees(vs.radius().radius_rad)
+        ax.add_patch(plt.Circle((0, 0), r, fill=False, ls="--", color=colour))
+        ax.plot([], [], color=colour, label=f"T = {T:g} s (ball radius {r:.1f} deg)")
+    ax.set_xlim(np.degrees(box.theta_min[1]), np.degrees(box.theta_max[1]))
+    ax.set_ylim(np.degrees(box.theta_min[2]), np.degrees(box.theta_max[2]))
+    ax.set_aspect("equal")
+    ax.set_xlabel("shoulder $q_2$ [deg]")
+    ax.set_ylabel("elbow $q_3$ [deg]")
+    ax.set_title(r"my_arm: $\mathcal{S}(T;u^*)$ at $q_1 = 0$, $\dot q(t_0) = 0$ (frame: position box)", fontsize=10)
+    ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "worked_example.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    print(f"figure: {path.name}")
+    return path
+
+
+if __name__ == "__main__":
+    default = HERE.parent / "_static" / "examples"
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else default)
