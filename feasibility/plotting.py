@@ -113,7 +113,7 @@ def plot_authority_vs_T(
 def plot_viable_region_2d(
     q1_deg: np.ndarray,
     q2_deg: np.ndarray,
-    inside: np.ndarray,
+    regions: dict[str, np.ndarray],
     *,
     box_deg: tuple[Sequence[float], Sequence[float]],
     q_star_deg: Sequence[float] = (0.0, 0.0),
@@ -121,14 +121,14 @@ def plot_viable_region_2d(
     title: str = "",
     ax: plt.Axes | None = None,
 ) -> plt.Figure:
-    """Viable region of a 2-DOF robot in joint space (q̇(t0) = 0).
+    """Viable regions of a 2-DOF robot in joint space (q̇(t0) = 0), one outline per prescribed time.
 
     Parameters
     ----------
     q1_deg, q2_deg
         Grid axes [deg].
-    inside
-        Boolean array of shape ``(len(q2_deg), len(q1_deg))``: membership of each grid point.
+    regions
+        Label -> boolean array of shape ``(len(q2_deg), len(q1_deg))``: membership of each grid point.
     box_deg
         Position box ``(lower, upper)`` [deg].
     q_star_deg
@@ -141,20 +141,24 @@ def plot_viable_region_2d(
         Axes to draw on.
     """
     fig, ax = _axes(ax)
-    ax.contourf(q1_deg, q2_deg, inside.astype(float), levels=[0.5, 1.5], colors=["C2"], alpha=0.35)
-    ax.contour(q1_deg, q2_deg, inside.astype(float), levels=[0.5], colors=["C2"])
+    for i, (name, inside) in enumerate(regions.items()):
+        color = f"C{i}"
+        ax.contourf(q1_deg, q2_deg, inside.astype(float), levels=[0.5, 1.5], colors=[color], alpha=0.15)
+        ax.contour(q1_deg, q2_deg, inside.astype(float), levels=[0.5], colors=[color])
+        ax.plot([], [], color=color, lw=6, alpha=0.4, label=name)
     lo, hi = box_deg
     ax.add_patch(plt.Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], fill=False, ls="--", color="0.3"))
     phi = np.linspace(0, 2 * np.pi, 361)
     for i, (name, r) in enumerate((circles_deg or {}).items()):
-        ax.plot(q_star_deg[0] + r * np.cos(phi), q_star_deg[1] + r * np.sin(phi), color=f"C{i + 3}", lw=1, label=name)
+        ax.plot(q_star_deg[0] + r * np.cos(phi), q_star_deg[1] + r * np.sin(phi), color="k", ls=":",
+                lw=1 + 0.5 * i, label=name)
     ax.plot(*q_star_deg, "k+", ms=10, label="q*")
     ax.set_xlabel("q1 [deg]")
     ax.set_ylabel("q2 [deg]")
     ax.set_aspect("equal")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     if title:
-        ax.set_title(title)
+        ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return fig
 

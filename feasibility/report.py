@@ -588,16 +588,29 @@ def _region_figure(report: FeasibilityReport, out_dir: Path, plotting: Any) -> P
     box = report.box
     q1 = np.linspace(box.theta_min[0], box.theta_max[0], 121)
     q2 = np.linspace(box.theta_min[1], box.theta_max[1], 121)
-    T = min(report.T_values)
-    vs = ViableSet.build(report.system, box, T, sigma=report.sigma_choice, allow_empty=True)
-    inside = np.array([[bool(vs.contains(np.array([a, b]), np.zeros(2))) for a in q1] for b in q2])
-    circles = {}
-    for row in report.rows:
-        if row.paper is not None:
-            circles[f"paper, T = {row.T_s:g} s"] = row.paper.radius_deg.value
+    # prescribed times whose viable radius is 1/4, 1/2 and 3/4 of the box's half-range, then the table's times
+    half = float(np.min(box.theta_max - box.theta_min)) / 2
+    Ts = []
+    for frac in (0.25, 0.5, 0.75):
+        try:
+            Ts.append(round(conditions.smallest_T(report.system, box, frac * half).T_s, 3))
+        except FeasibilityError:
+            pass
+    Ts = sorted(set(Ts) | set(report.T_values))
+    regions = {}
+    for T in Ts:
+        try:
+            vs = ViableSet.build(report.system, box, T, sigma=report.sigma_choice)
+        except FeasibilityError:
+            continue
+        inside = np.array([[bool(vs.contains(np.array([a, b]), np.zeros(2))) for a in q1] for b in q2])
+        regions[f"S, T = {T:g} s"] = inside
+    circles = {f"paper radius, T = {row.T_s:g} s": row.paper.radius_deg.value for row in report.rows
+               if row.paper is not None}
     fig = plotting.plot_viable_region_2d(
-        np.degrees(q1), np.degrees(q2), inside, box_deg=(np.degrees(box.theta_min), np.degrees(box.theta_max)),
-        circles_deg=circles, title=f"{report.robot.name}: S(T = {T:g} s; u*) at q̇(t0) = 0 (toolkit) and paper radii")
+        np.degrees(q1), np.degrees(q2), regions, box_deg=(np.degrees(box.theta_min), np.degrees(box.theta_max)),
+        circles_deg=circles, title=f"{report.robot.name}: viable set at q̇(t0) = 0 (toolkit) and the paper's radii")
+    fig.set_size_inches(8, 5)
     return plotting.save(fig, out_dir / "viable_region.png")
 
 
