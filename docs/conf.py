@@ -40,7 +40,7 @@ import feasibility  # noqa: E402
 # -- Project information -------------------------------------------------------
 project = "ptc-feasibility"
 author = "ptc-feasibility contributors"
-copyright = "2025, ptc-feasibility contributors"
+copyright = "ptc-feasibility contributors"
 release = feasibility.__version__
 version = ".".join(release.split(".")[:2])
 
