@@ -377,10 +377,6 @@ def _fmt(x: float | None, digits: int = 1) -> str:
     return "—" if x is None else f"{x:.{digits}f}"
 
 
-def _verdict_word(text: str) -> str:
-    return text if len(text) < 90 else text[:87] + "..."
-
-
 def _table2_records(report: FeasibilityReport) -> list[dict[str, Any]]:
     records = []
     for row in report.rows:
@@ -461,7 +457,7 @@ def _sections(report: FeasibilityReport) -> list[tuple[str, list[str]]]:
         for rec in recs:
             for key, label in (("radius_deg", "radius [deg]"), ("u_min_Nm", "u_min [N m]"), ("d_bar_Nm", "d̄ [N m]")):
                 body.append([f"{rec['T_s']:g}", label, _fmt(rec[key], 2), _fmt(rec[f"paper_{key}"], 1),
-                             _fmt(rec[f"diff_{key}"], 2), _verdict_word(rec[f"verdict_{key}"])])
+                             _fmt(rec[f"diff_{key}"], 2), rec[f"verdict_{key}"]])
     else:
         body = [[f"{rec['T_s']:g}", _fmt(rec["radius_deg"], 2), _fmt(rec["u_min_Nm"], 2), _fmt(rec["d_bar_Nm"], 2)]
                 for rec in recs]
@@ -470,6 +466,13 @@ def _sections(report: FeasibilityReport) -> list[tuple[str, list[str]]]:
         "constants, radius capped by the position box, q̇(t0) = 0, q* = 0). Verdicts: 'reproduced' means "
         "within half a unit of the paper's last printed digit; alternative readings tried are in the JSON output.",
         "TABLE", _markdown_table(headers, body)]
+    why: dict[str, list[str]] = {}
+    for row in report.rows:
+        for key, detail in (row.to_dict().get("details") or {}).items():
+            if detail.get("note"):
+                why.setdefault(detail["note"], []).append(f"{key} at T = {row.T_s:g} s")
+    if why:
+        note += ["Why (from the audit):"] + [f"- {', '.join(where)}: {text}" for text, where in why.items()]
     secs.append(("Table II", note))
     if report.certified is not None:
         c = report.certified
@@ -508,18 +511,18 @@ def render(report: FeasibilityReport, fmt: str = "text") -> str:
         return _latex(report)
     out = []
     for title, lines in _sections(report):
-        out.append(f"## {title}" if fmt == "markdown" else f"{title}\n{'=' * len(title)}")
+        out.append(f"## {title}\n" if fmt == "markdown" else f"{title}\n{'=' * len(title)}")
         mode = None
         for line in lines:
             if line in ("TABLE", "PRE"):
                 mode = line
                 continue
             if mode == "PRE":
-                out.append(f"```\n{line}\n```" if fmt == "markdown" else line)
-            elif mode == "TABLE" and fmt == "text":
-                out.append(_text_table(line))
+                out.append(f"```\n{line}\n```\n" if fmt == "markdown" else line)
+            elif mode == "TABLE":
+                out.append(_text_table(line) if fmt == "text" else line + "\n")
             else:
-                out.append(line if fmt == "markdown" or line.startswith("|") else line)
+                out.append(line + "\n" if fmt == "markdown" and not line.startswith("- ") else line)
             mode = None
         out.append("")
     return "\n".join(out)
