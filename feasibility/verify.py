@@ -1,0 +1,204 @@
+"""Command line: run the paper's scenarios and verify viable sets by simulation.
+
+Usage::
+
+    python -m feasibility.verify --list
+    python -m feasibility.verify --scenario r2-sinusoid [--json] [--out DIR]
+    python -m feasibility.verify --robot r2 --T 1.7 [--samples 200] [--inside 20] [--json]
+                                 [--Kp 2400 1000] [--varrho 8] [--varpi 2] [--falsify 40] [--out DIR]
+
+``--scenario`` simulates one of :data:`feasibility.scenarios.SCENARIOS` and
+prints its steady-state metrics beside the paper's with a verdict.
+``--robot/--T`` samples initial states on the boundary (and inside) of
+:math:`\\mathcal S(T;u^*)`, tracks the set-point and checks Theorem 2 (see
+:mod:`feasibility.verification`). ``--out`` writes ``result.json`` and plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import FeasibilityError
+
+log = logging.getLogger(__name__)
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _fmt(v: list[float]) -> str:
+    return "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
+
+
+def _scenario(args: argparse.Namespace) -> int:
+    from .scenarios import run_scenario
+
+    sr = run_scenario(args.scenario, t_final_s=args.t_final)
+    d = sr.to_dict()
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / f"{args.scenario}.json").write_text(json.dumps(_jsonable(d), indent=1))
+        fig = sr.result.plot("overview", title=f"{args.scenario}: {sr.verdict}")
+        fig.savefig(out / f"{args.scenario}.png", dpi=110)
+        if sr.reference_info.get("path"):
+            _path_plot(sr, out / f"{args.scenario}-path.png")
+    if args.json:
+        print(json.dumps(_jsonable(d), indent=1))
+        return 0
+    print(f"scenario {d['scenario']} ({d['section']}), robot {d['robot']}, T = {d['T_s']} s, run {d['t_final_s']} s")
+    print(f"completed: {d['completed']}, constraints satisfied: {d['constraints_satisfied']}")
+    for ev in d["events"]:
+        print(f"  event {ev['kind']}: first at t = {ev['t_s']:.4g} s, {ev['count']} steps, worst {ev['worst']:.4g}")
+    for name, c in d["comparison"].items():
+        print(f"  {name} (x{c['scale']:g}): ours {_fmt(c['ours_printed_units'])}  paper {_fmt(c['paper_printed_units'])}")
+    if d["cartesian_pct"] is not None:
+        print(f"  Cartesian max error [% of coordinate]: ours {_fmt(d['cartesian_pct'])}  paper {d['paper']['cartesian_pct']}")
+    print(f"verdict: {d['verdict']}")
+    for r in d["reasons"]:
+        print(f"  - {r}")
+    return 0
+
+
+def _path_plot(sr, path_png: Path) -> None:
+    import pinocchio as pin
+
+    from controllers.plotting import plot_path
+
+    from .robot import Robot
+
+    robot = Robot.from_name(sr.scenario.robot)
+    model, data = robot.model, robot.model.createData()
+    fid = model.nframes - 1
+    res = sr.result
+    idx = slice(None, None, max(1, res.t_s.size // 4000))
+    act, ref = [], []
+    for q, qr in zip(res.q[idx], res.q_ref[idx]):
+        pin.framesForwardKinematics(model, data, q)
+        act.append(data.oMf[fid].translation.copy())
+        pin.framesForwardKinematics(model, data, qr)
+        ref.append(data.oMf[fid].translation.copy())
+    p = sr.reference_info["path"]
+    fig = plot_path(np.array(ref), np.array(act),
+                    title=f"{sr.scenario.name}: tricuspid a = {p['size_m']} m, period {p['period_s']} s, start {np.round(p['start_m'], 3).tolist()} m")
+    fig.savefig(path_png, dpi=110)
+
+
+def _verify(args: argparse.Namespace) -> int:
+    from .verification import default_gains, verify_viable_set
+
+    over = {}
+    if args.Kp:
+        over["Kp"] = args.Kp
+    for k in ("varrho", "varpi", "gamma", "alpha"):
+        if getattr(args, k) is not None:
+            over[k] = getattr(args, k)
+    gains = default_gains(args.robot, args.T, **over)
+    res = verify_viable_set(args.robot, args.T, samples=args.samples, inside=args.inside, seed=args.seed,
+                            margin_s=args.margin, gains=gains, box_name=args.box, falsify_evals=args.falsify,
+                            progress=(lambda m: None) if args.json else (lambda m: print(f"... {m}", file=sys.stderr)))
+    d = _jsonable(res.to_dict())
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "result.json").write_text(json.dumps(d, indent=1))
+        from controllers.plotting import plot_batch_errors
+
+        fig = plot_batch_errors(res.batch, res.epsilon, np.array(res.viable_set["q_star"]),
+                                title=f"{args.robot}, T = {args.T} s: {res.passed}/{res.samples} passed")
+        fig.savefig(out / "errors_vs_offset.png", dpi=110)
+        from .scenarios import DEG  # noqa: F401  (keeps the import graph explicit)
+        from controllers import FourierReference, ABFController, Simulator  # noqa: F401
+
+        w = res.worst
+        from .verification import _simulator, build_viable_set  # noqa: F401
+    if args.json:
+        print(json.dumps(d, indent=1))
+        return 0
+    print(f"{args.robot}, T = {args.T} s: {res.passed} of {res.samples} runs passed every check")
+    for k, c in d["checks"].items():
+        print(f"  {k:10s} {c['passed']:5d}/{res.samples}  ({100 * c['fraction']:.1f} %)  {c['definition']}")
+    a = d["achieved"]
+    print(f"  epsilon (Theorem 2) = {res.epsilon:.6g}; varpi/Kp_min = {res.e_bound_rad:.4g} rad, "
+          f"varpi(1+Kp_max/Kp_min) = {res.edot_bound_rad_s:.4g} rad/s")
+    print(f"  achieved: max ||e|| at T = {a['max_norm_e_at_T_rad']:.4g} rad, after T = {a['max_norm_e_after_T_rad']:.4g} rad; "
+          f"max ||e_dot|| at T = {a['max_norm_edot_at_T_rad_s']:.4g}, after T = {a['max_norm_edot_after_T_rad_s']:.4g} rad/s")
+    print(f"  tightest epsilon the runs support: {a['tightest_epsilon_supported']:.4g}")
+    w = d["worst"]
+    print(f"  worst run #{w['index']} ({w['kind']}): failed {w['failed_checks']}, ||[e,e_dot]||/epsilon = {w['ratio_to_epsilon']:.3g}, "
+          f"q0 = {_fmt(w['q0_rad'])}")
+    for line in d["diagnosis"]:
+        print(f"  - {line}")
+    if d.get("falsification"):
+        f = d["falsification"]
+        print(f"  falsification ({f['evaluations']} runs): worst score {f['worst_score']}, violates: {f['violates']}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``python -m feasibility.verify``."""
+    p = argparse.ArgumentParser(prog="python -m feasibility.verify", description=__doc__.split("\n\n")[0])
+    p.add_argument("--list", action="store_true", help="list the scenarios")
+    p.add_argument("--scenario", help="run one scenario")
+    p.add_argument("--t-final", type=float, default=None, help="override a scenario's run length [s]")
+    p.add_argument("--robot", help="verify the viable set of this robot")
+    p.add_argument("--T", type=float, help="prescribed time [s]")
+    p.add_argument("--samples", type=int, default=200, help="boundary samples (default 200)")
+    p.add_argument("--inside", type=int, default=20, help="samples inside the set (default 20)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--margin", type=float, default=2.0, help="simulated time after T [s] (default 2)")
+    p.add_argument("--box", default=None, help="constraint box name (default: the robot's)")
+    p.add_argument("--Kp", type=float, nargs="+", help="diagonal of Kp (default: the paper's gains of that robot)")
+    p.add_argument("--varrho", type=float)
+    p.add_argument("--varpi", type=float)
+    p.add_argument("--gamma", type=float)
+    p.add_argument("--alpha", type=float)
+    p.add_argument("--falsify", type=int, default=0, help="simulations of the falsification search (default 0: off)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--out", help="directory for result.json and plots")
+    p.add_argument("-v", "--verbose", action="store_true")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING)
+    try:
+        if args.list:
+            from .scenarios import SCENARIOS
+
+            for name, s in SCENARIOS.items():
+                print(f"{name:30s} {s.robot:8s} T = {s.T_s:g} s, {s.t_final_s:g} s run; {s.section}")
+            return 0
+        if args.scenario:
+            return _scenario(args)
+        if args.robot:
+            if args.T is None:
+                p.error("--robot needs --T")
+            return _verify(args)
+        p.print_help()
+        return 2
+    except FeasibilityError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
