@@ -18,7 +18,7 @@ reports):
   end-effector orientation held at that of :math:`q_c`; :math:`a` = 0.03 m
   (a path 0.135 m by 0.156 m),
   :math:`P` = 20 s (slow enough that
-  :math:`\dot q_r` stays inside :math:`\nu^\pm = \pm\pi/6`, Assumption 3). Joint references come from damped least-squares inverse
+  :math:`\\dot q_r` stays inside :math:`\\nu^\\pm = \\pm\\pi/6`, Assumption 3). Joint references come from damped least-squares inverse
   kinematics (Pinocchio) over one period, fitted by a Fourier series.
 * **Run length.** 30 s for the tracking study (Sec. V-B, as printed), 10 s for
   the comparison and noise studies (Sec. V-D prints 10 s; the noise study

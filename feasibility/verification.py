@@ -257,7 +257,7 @@ def verify_viable_set(
         "min_barrier_margin_rad_s": float(np.min(batch.min_barrier_margin)),
         "max_abs_u_Nm": float(np.max(batch.max_abs_u_Nm)),
     }
-    diagnosis = _diagnose(batch, per, kinds, eps, g, box)
+    diagnosis = _diagnose(batch, per, kinds, eps, g, box, q_s)
     res = VerificationResult(
         robot=robot_name, T_s=T_s, samples=N, passed=int(ok_all.sum()), failed=int(N - ok_all.sum()),
         checks=checks, worst=worst, epsilon=eps, e_bound_rad=g.e_bound_rad, edot_bound_rad_s=g.edot_bound_rad_s,
@@ -288,9 +288,20 @@ def _run_summary(batch, i: int, kind: str, per: dict[str, np.ndarray], eps: floa
     }
 
 
-def _diagnose(batch, per, kinds, eps, g, box) -> tuple[str, ...]:
+def _diagnose(batch, per, kinds, eps, g, box, q_star=None) -> tuple[str, ...]:
     out: list[str] = []
     kinds_a = np.array(kinds)
+    q_star = np.zeros(batch.q0.shape[1]) if q_star is None else np.asarray(q_star)
+    # peak velocity the TBG reference itself demands from rest: sup|h1_dot| |e0_i| = (15/8)|e0_i|/T
+    demand = (15.0 / 8.0) * np.abs(batch.q0 - q_star) / g.T_s + np.abs(batch.v0)
+    over = np.any(demand > np.minimum(-box.nu_min, box.nu_max), axis=1)
+    if over.any():
+        vel_bad = ~per["velocity"]
+        out.append(f"in {int(over.sum())} of {batch.size} runs the TBG reference alone asks for a joint speed "
+                   f"(15/8)|e0_i|/T above nu+ ({int((over & vel_bad).sum())} of them left the velocity box): "
+                   "Theorem 1's set does not bound the initial offset by nu+ T k2^-1 (its C4 reduces to the position "
+                   "box at t0), so the set admits states the SIT constraints cannot serve: theory/bounds, not "
+                   "implementation")
     for k, v in per.items():
         bad = ~v
         if not bad.any():
