@@ -19,9 +19,14 @@ from __future__ import annotations
 
 import math
 import resource
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
+
+# run from a checkout: make the repository's packages win over any installed copy
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def _peak_rss_mb() -> float:

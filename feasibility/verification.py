@@ -380,4 +380,5 @@ def falsify(vs, sim, gains, T_s: float, margin_s: float, *, start_q=None, evals:
         "worst": best, "worst_score": None if best is None else best["score"],
         "score_definition": "max(max_{t>=T}||[e,e_dot]||/epsilon, 1 - min(varpi-||chi||)/varpi, 1 - min position margin); 10 if the run stopped",
         "violates": None if best is None else bool(best["score"] > 1.0),
+        "errors": [h["error"] for h in history if "error" in h][:3],
     }
