@@ -140,7 +140,25 @@ class BoundResult:
 
 @dataclass(frozen=True)
 class DynamicsBounds:
-    """All bounds of Properties 2-3 for one robot and box."""
+    """All bounds of Properties 2-3 for one robot and box.
+
+    Parameters
+    ----------
+    robot
+        Robot name.
+    box
+        The constraint box the bounds hold over.
+    M_max, M_min
+        :math:`\\overline M` and :math:`\\underline M` [kg m^2].
+    m_max, m_min
+        :math:`\\overline m = 1/\\underline M` and :math:`\\underline m = 1/\\overline M` [1/(kg m^2)].
+    C_max
+        :math:`\\overline C` [kg m^2].
+    G_max
+        :math:`\\overline G` [N m].
+    F_max
+        :math:`\\overline F` [N m s/rad].
+    """
 
     robot: str
     box: ConstraintBox

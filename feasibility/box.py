@@ -208,14 +208,30 @@ class ConstraintBox:
         return cls.from_mapping(table, n, base=base, **kwargs)
 
     def replace(self, **changes: Any) -> "ConstraintBox":
-        """Copy of the box with some fields changed (validated again)."""
+        """Copy of the box with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields (``theta_min`` ... ``u_max``, ``name``, ``source``, ``joint_names``).
+        """
         values = {f: getattr(self, f) for f in _FIELDS}
         values.update(name=self.name, source=self.source, joint_names=self.joint_names)
         values.update(changes)
         return ConstraintBox(**values)
 
     def contains(self, q: np.ndarray, v: np.ndarray | None = None, *, atol: float = 0.0) -> bool:
-        """Whether position ``q`` [rad] (and velocity ``v`` [rad/s]) lie in the box."""
+        """Whether a position (and velocity) lies in the box.
+
+        Parameters
+        ----------
+        q
+            Joint positions [rad].
+        v
+            Joint velocities [rad/s], or ``None`` to check positions only.
+        atol
+            Tolerance by which a limit may be exceeded.
+        """
         ok = bool(np.all(q >= self.theta_min - atol) and np.all(q <= self.theta_max + atol))
         if v is not None:
             ok = ok and bool(np.all(v >= self.nu_min - atol) and np.all(v <= self.nu_max + atol))

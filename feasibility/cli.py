@@ -25,7 +25,13 @@ __all__ = ["add_robot_arguments", "load_config", "robot_and_box", "run_cli", "pr
 
 
 def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the robot, box and config options to ``parser``."""
+    """Add the robot, box and config options to a parser.
+
+    Parameters
+    ----------
+    parser
+        The command's argument parser.
+    """
     g = parser.add_argument_group("robot and constraint box")
     g.add_argument("--robot", help=f"built-in robot: {', '.join(BUILTIN_ROBOTS)}")
     g.add_argument("--urdf", type=Path, help="path of a fixed-base URDF (instead of --robot)")
@@ -50,7 +56,13 @@ def _floats(text: str) -> list[float]:
 
 
 def load_config(path: Path | None) -> dict[str, Any]:
-    """Parse a TOML config file (empty dict when ``path`` is None)."""
+    """Parse a TOML config file.
+
+    Parameters
+    ----------
+    path
+        The file, or ``None`` (gives an empty dict).
+    """
     if path is None:
         return {}
     try:
@@ -62,7 +74,15 @@ def load_config(path: Path | None) -> dict[str, Any]:
 
 
 def robot_and_box(args: argparse.Namespace, config: dict[str, Any]) -> tuple[Robot, ConstraintBox]:
-    """The robot and box the command line and config select (command line wins)."""
+    """The robot and box the command line and config select (command line wins).
+
+    Parameters
+    ----------
+    args
+        Parsed arguments (from a parser set up by :func:`add_robot_arguments`).
+    config
+        Parsed config file (:func:`load_config`).
+    """
     rcfg = config.get("robot", {})
     name = args.robot or rcfg.get("name")
     urdf = args.urdf or (Path(rcfg["urdf"]) if "urdf" in rcfg else None)
@@ -97,7 +117,13 @@ def robot_and_box(args: argparse.Namespace, config: dict[str, Any]) -> tuple[Rob
 
 
 def progress_printer(enabled: bool = True) -> Callable[[str], None]:
-    """A progress callback printing ``[feasibility] message`` lines to stderr."""
+    """A progress callback printing ``[feasibility] message`` lines to stderr.
+
+    Parameters
+    ----------
+    enabled
+        Whether to print at all.
+    """
 
     def say(message: str) -> None:
         if enabled:
@@ -107,7 +133,15 @@ def progress_printer(enabled: bool = True) -> Callable[[str], None]:
 
 
 def run_cli(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | None = None) -> int:
-    """Run ``main`` turning toolkit errors into one-line messages and exit status 2."""
+    """Run a command's ``main``, turning toolkit errors into one-line messages and exit status 2.
+
+    Parameters
+    ----------
+    main
+        The command's entry point, taking the argument list.
+    argv
+        Arguments (``None``: ``sys.argv[1:]``).
+    """
     warnings.simplefilter("default")
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s: %(message)s")
 
@@ -126,7 +160,13 @@ def run_cli(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | N
 
 
 def dump_json(obj: Any) -> str:
-    """JSON text of ``obj`` (numpy scalars and arrays converted)."""
+    """JSON text of an object (numpy scalars and arrays converted; NaN refused).
+
+    Parameters
+    ----------
+    obj
+        The object.
+    """
     import numpy as np
 
     def default(o: Any) -> Any:

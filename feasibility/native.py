@@ -128,7 +128,13 @@ def exporter_path() -> Path:
 
 @contextlib.contextmanager
 def locked(path: Path) -> Iterator[None]:
-    """Hold an exclusive file lock on ``path`` (shared by processes) while in the block."""
+    """Hold an exclusive file lock (shared by processes) while in the block.
+
+    Parameters
+    ----------
+    path
+        The lock file (created if missing).
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w") as handle:
         fcntl.flock(handle, fcntl.LOCK_EX)

@@ -164,7 +164,15 @@ def plot_viable_region_2d(
 
 
 def save(fig: plt.Figure, path: str | Path) -> Path:
-    """Save ``fig`` as PNG (150 dpi) and close it."""
+    """Save a figure as PNG (150 dpi) and close it.
+
+    Parameters
+    ----------
+    fig
+        The figure.
+    path
+        Output file; its folder is created if missing.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=150)

@@ -100,6 +100,8 @@ class FeasibilityReport:
         :math:`u^*`, :math:`\\nu^+` against the paper's Table II header (paper robots only).
     lemma
         Lemma 1 (:math:`T^*`) with the :math:`\\epsilon` of Theorem 2 for ``gains``.
+    lemma_error
+        Why Lemma 1 could not be evaluated, or ``None``.
     gains
         Name and values of the gains behind :math:`\\epsilon`, or ``None``.
     ultimate
@@ -492,7 +494,15 @@ def _sections(report: FeasibilityReport) -> list[tuple[str, list[str]]]:
 
 
 def render(report: FeasibilityReport, fmt: str = "text") -> str:
-    """Format the report as ``text``, ``markdown``, ``json``, ``latex`` or ``csv``."""
+    """Format the report.
+
+    Parameters
+    ----------
+    report
+        The computed report.
+    fmt
+        ``text``, ``markdown``, ``json``, ``latex`` or ``csv`` (Table II only).
+    """
     if fmt not in FORMATS:
         raise InputError("--format", fmt, f"choose one of {', '.join(FORMATS)}")
     if fmt == "json":
@@ -552,7 +562,22 @@ def _latex(report: FeasibilityReport) -> str:
 
 
 def write_outputs(report: FeasibilityReport, out_dir: Path, progress: Callable[[str], None] | None = None) -> list[Path]:
-    """Write ``report.md``, ``report.json``, ``table2.csv``, ``table2.tex`` and the figures into ``out_dir``."""
+    """Write ``report.md``, ``report.json``, ``table2.csv``, ``table2.tex`` and the figures.
+
+    Parameters
+    ----------
+    report
+        The computed report.
+    out_dir
+        Output folder (created if missing).
+    progress
+        Callback for progress messages.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
     from . import plotting
 
     say = progress or (lambda msg: None)

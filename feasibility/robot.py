@@ -71,7 +71,13 @@ class Robot:
 
     @classmethod
     def from_name(cls, name: str) -> "Robot":
-        """A built-in robot: ``"r2"``, ``"r2-rods"``, ``"iiwa14"``, ``"ur5e"`` or ``"fr3"``."""
+        """A built-in robot.
+
+        Parameters
+        ----------
+        name
+            ``"r2"``, ``"r2-rods"``, ``"iiwa14"``, ``"ur5e"`` or ``"fr3"``.
+        """
         try:
             filename, gravity, _ = BUILTIN_ROBOTS[name]
         except KeyError:
@@ -201,7 +207,12 @@ class Robot:
         )
 
     def box(self, name: str | None = None) -> ConstraintBox:
-        """A named constraint box; ``None`` gives :meth:`default_box`.
+        """A named constraint box.
+
+        Parameters
+        ----------
+        name
+            One of :meth:`box_names`; ``None`` gives :meth:`default_box`.
 
         Warns (``UserWarning``) if the box is wider than the description's own
         joint position limits.
@@ -225,7 +236,13 @@ class Robot:
         return self.urdf_box()
 
     def check_box(self, box: ConstraintBox) -> None:
-        """Check a box's size against the robot; warn where it is wider than the URDF's position limits."""
+        """Check a box's size against the robot; warn where it is wider than the URDF's position limits.
+
+        Parameters
+        ----------
+        box
+            The box to check.
+        """
         if box.n != self.n:
             raise BoxError("box", box.name, f"has {box.n} joints but {self.name} has {self.n}")
         lo, hi = self.position_limits
