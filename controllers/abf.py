@@ -133,7 +133,28 @@ def tbg_values(t_s: float, t0_s: float, T_s: float) -> tuple[float, float, float
     A lean scalar evaluation for control loops (:mod:`feasibility.tbg` holds
     the reference implementation; the two are compared in the tests). The
     printed ``+ t`` of :math:`h_2` is read as :math:`+ (t - t_0)`. Zero for
-    :math:`t \\ge t_0 + T`.
+    :math:`t \\ge t_0 + T`. With :math:`s = (t - t_0)/T`,
+
+    .. math::
+
+        h_1 = 1 - 10 s^3 + 15 s^4 - 6 s^5, \\qquad
+        h_2 = T\\,(s - 6 s^3 + 8 s^4 - 3 s^5)
+        \\qquad \\text{(eqs. ptcuel\\_tbg\\_h1, ptcuel\\_tbg\\_h2)}.
+
+    Parameters
+    ----------
+    t_s
+        Time :math:`t` [s].
+    t0_s
+        Initial time :math:`t_0` [s].
+    T_s
+        Prescribed time :math:`T > 0` [s].
+
+    Returns
+    -------
+    tuple of float
+        :math:`h_1, \\dot h_1` [1/s], :math:`\\ddot h_1` [1/s^2], :math:`h_2` [s],
+        :math:`\\dot h_2`, :math:`\\ddot h_2` [1/s].
     """
     s = (t_s - t0_s) / T_s
     if s >= 1.0:
@@ -150,7 +171,23 @@ def tbg_values(t_s: float, t0_s: float, T_s: float) -> tuple[float, float, float
 
 
 def tbg_values_sx(t: ca.SX, t0: ca.SX, T: ca.SX) -> tuple[ca.SX, ...]:
-    """Symbolic :func:`tbg_values` (casadi ``if_else`` on :math:`t < t_0 + T`)."""
+    """Symbolic :func:`tbg_values` (casadi ``if_else`` on :math:`t < t_0 + T`).
+
+    Parameters
+    ----------
+    t
+        Time :math:`t` [s] (casadi scalar).
+    t0
+        Initial time :math:`t_0` [s] (casadi scalar).
+    T
+        Prescribed time :math:`T` [s] (casadi scalar).
+
+    Returns
+    -------
+    tuple of casadi.SX
+        :math:`h_1, \\dot h_1, \\ddot h_1, h_2, \\dot h_2, \\ddot h_2`, zero for
+        :math:`t \\ge t_0 + T`.
+    """
     s = ca.fmax((t - t0) / T, 0.0)
     active = s < 1.0
     vals = (
@@ -209,7 +246,14 @@ class ABFState:
             object.__setattr__(self, name, _ro(getattr(self, name)))
 
     def with_z(self, z: np.ndarray) -> "ABFState":
-        """Copy with a new adaptive variable."""
+        """Copy with a new adaptive variable.
+
+        Parameters
+        ----------
+        z
+            New adaptive variable, ``(2n,)``: :math:`\\xi` [rad/s] (closed
+            form) or :math:`\\Upsilon` (literal law).
+        """
         return ABFState(self.t0_s, self.e0, self.ed0, self.c, self.c_max, self.kappa, z, self.adaptation)
 
 
@@ -351,6 +395,21 @@ class ABFController:
             \\qquad c_{\\max} = \\min_i \\Phi_{0,i}(t_0),
 
         the distance of the initial velocity error to its dynamic bounds.
+
+        Parameters
+        ----------
+        t0_s
+            Initial time :math:`t_0` [s].
+        q0
+            Measured joint positions at :math:`t_0` [rad], ``(n,)``.
+        v0
+            Measured joint velocities at :math:`t_0` [rad/s], ``(n,)``.
+
+        Returns
+        -------
+        float
+            :math:`c_{\\max}` [rad/s]; not positive if :math:`\\dot e_0` lies on
+            or outside its dynamic bounds.
         """
         qr, qdr, _ = self.reference.evaluate(t0_s)
         lo, hi, _, _ = self._velocity_bounds(np.asarray(q0, float), qdr)
@@ -476,11 +535,29 @@ class ABFController:
 
         Parameters
         ----------
+        t_s
+            Time [s].
+        q
+            Measured joint positions [rad], ``(n,)``.
+        v
+            Measured joint velocities [rad/s], ``(n,)``.
+        state
+            Controller state (:meth:`start`, :meth:`advance`).
         on_barrier
             ``"raise"``: raise :class:`~feasibility.errors.SimulationError` if
             :math:`\\|\\chi\\| \\ge \\varpi` (the gain would change sign);
             ``"flag"``: return the output with ``barrier_margin <= 0`` and
             NaN inputs.
+
+        Returns
+        -------
+        ABFOutput
+            The input and every intermediate quantity of the law.
+
+        Raises
+        ------
+        SimulationError
+            With ``on_barrier="raise"``, if :math:`\\|\\chi\\| \\ge \\varpi`.
         """
         out = self._evaluate(t_s, q, v, state)
         if out.barrier_margin <= 0.0 and on_barrier == "raise":
@@ -495,7 +572,33 @@ class ABFController:
 
         Closed form: :math:`\\dot\\xi = -\\gamma\\xi + \\gamma\\alpha D\\chi`
         (eq. ``ptcuel_StateConstrainLaw``). Literal law: eq. ``ptcuel_Yupdate``,
-        which needs the acceleration ``qdd`` [rad/s^2].
+        which needs the acceleration ``qdd`` [rad/s^2],
+
+        .. math::
+
+            \\dot\\Upsilon = \\tfrac12\\Lambda^{-1}\\bigl(-\\gamma\\xi + \\gamma\\alpha D\\chi
+                + \\dot\\Phi - D\\dot\\chi\\bigr), \\qquad \\Lambda = \\mathrm{diag}(\\Upsilon).
+
+        Parameters
+        ----------
+        t_s
+            Time [s].
+        q
+            Measured joint positions [rad], ``(n,)``.
+        v
+            Measured joint velocities [rad/s], ``(n,)``.
+        qdd
+            Joint accelerations [rad/s^2], ``(n,)``; only the literal law
+            uses them (``None`` is accepted for the closed form).
+        state
+            Controller state.
+        out
+            The law's output at the same instant (:meth:`control`).
+
+        Returns
+        -------
+        numpy.ndarray
+            :math:`\\dot\\xi` or :math:`\\dot\\Upsilon`, ``(2n,)``.
 
         Raises
         ------
@@ -534,6 +637,33 @@ class ABFController:
 
         The closed form needs only ``out``; the literal law also needs
         ``t_s``, ``q``, ``v`` and ``qdd``.
+
+        Parameters
+        ----------
+        state
+            Controller state at the start of the period.
+        out
+            The law's output at the start of the period (:meth:`control`).
+        dt_s
+            Control period [s].
+        t_s
+            Time at the start of the period [s] (literal law).
+        q
+            Measured joint positions [rad] (literal law).
+        v
+            Measured joint velocities [rad/s] (literal law).
+        qdd
+            Joint accelerations [rad/s^2] (literal law).
+
+        Returns
+        -------
+        ABFState
+            The state with :math:`z + \\Delta t\\,\\dot z`.
+
+        Raises
+        ------
+        ControllerError
+            Literal law without ``t_s``, ``q``, ``v`` (or ``qdd``).
         """
         if state.adaptation == "closed-form":
             zdot = self.rate(0.0, out.e, out.edot, None, state, out)
@@ -628,9 +758,26 @@ class SymbolicLaw:
     def terms(self, t: ca.SX, q: ca.SX, v: ca.SX, z: ca.SX, p: ca.SX) -> dict[str, ca.SX]:
         """Symbolic law at time ``t`` for measured ``q, v`` and adaptive variable ``z``.
 
-        Returns a dict with ``u, tau, chi, K, Gamma, e, edot, eps, epsdot,
-        Phi0, Phi, xi, y, barrier_margin`` and, for the rate, the pieces
-        ``xi_rate_base`` and the callable data for :meth:`rate`.
+        Parameters
+        ----------
+        t
+            Time [s] (casadi scalar).
+        q
+            Measured joint positions [rad], ``(n, 1)``.
+        v
+            Measured joint velocities [rad/s], ``(n, 1)``.
+        z
+            Adaptive variable, ``(2n, 1)``: :math:`\\xi` or :math:`\\Upsilon`.
+        p
+            Run-time parameters in the order of :class:`ParameterLayout`.
+
+        Returns
+        -------
+        dict
+            ``u, tau, chi, K, Gamma, e, edot, eps, epsdot, Phi0, Phi, xi, y,
+            barrier_margin`` (the fields of :class:`ABFOutput`), the base
+            rate ``xi_rate_base`` and private pieces (names starting with
+            ``_``) that :meth:`rate` needs.
         """
         P = self.layout.unpack(p)
         Kp = P["Kp"]
@@ -673,7 +820,26 @@ class SymbolicLaw:
         )
 
     def rate(self, T: dict[str, ca.SX], qdd: ca.SX | None) -> ca.SX:
-        """Symbolic rate of the adaptive variable (see :meth:`ABFController.rate`)."""
+        """Symbolic rate of the adaptive variable (see :meth:`ABFController.rate`).
+
+        Parameters
+        ----------
+        T
+            The dict returned by :meth:`terms` at the same instant.
+        qdd
+            Joint accelerations [rad/s^2], ``(n, 1)``; needed by the literal
+            law only.
+
+        Returns
+        -------
+        casadi.SX
+            :math:`\\dot\\xi` or :math:`\\dot\\Upsilon`, ``(2n, 1)``.
+
+        Raises
+        ------
+        ControllerError
+            Literal law without ``qdd``.
+        """
         base = T["xi_rate_base"]
         if self.adaptation == "closed-form":
             return base

@@ -140,11 +140,28 @@ class ABFGains:
     # --- constructors -----------------------------------------------------------
     @classmethod
     def uniform(cls, Kp: float, n: int, **kwargs: Any) -> "ABFGains":
-        """Gains with the same :math:`K_p` on every joint."""
+        """Gains with the same :math:`K_p` on every joint.
+
+        Parameters
+        ----------
+        Kp
+            The common diagonal entry of :math:`K_p` [1/s].
+        n
+            Number of joints.
+        **kwargs
+            The other fields of :class:`ABFGains` (``varrho``, ``varpi``,
+            ``T_s``, ...).
+        """
         return cls(Kp=np.full(int(n), float(Kp)), **kwargs)
 
     def replace(self, **changes: Any) -> "ABFGains":
-        """Copy with some fields changed (validated again)."""
+        """Copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Field names and their new values.
+        """
         return replace(self, **changes)
 
     # --- derived quantities -----------------------------------------------------
@@ -197,6 +214,16 @@ class ABFGains:
     def resolve_kappa(self, box: ConstraintBox) -> float:
         """:math:`\\kappa` for ``box``: the given value (checked) or twice the lower bound.
 
+        Parameters
+        ----------
+        box
+            State and input limits (:func:`kappa_lower_bound` depends on them).
+
+        Returns
+        -------
+        float
+            :math:`\\kappa` [1/s].
+
         Raises
         ------
         ControllerError
@@ -215,7 +242,18 @@ class ABFGains:
         return float(self.kappa)
 
     def check_box(self, box: ConstraintBox) -> None:
-        """Check that the gains fit ``box`` (joint count, :math:`\\kappa`)."""
+        """Check that the gains fit ``box`` (joint count, :math:`\\kappa`).
+
+        Parameters
+        ----------
+        box
+            State and input limits.
+
+        Raises
+        ------
+        ControllerError
+            If the joint counts differ or :math:`\\kappa` is not admissible.
+        """
         if box.n != self.n:
             raise ControllerError("Kp", list(self.Kp), f"has {self.n} entries but the box has {box.n} joints")
         self.resolve_kappa(box)
@@ -237,7 +275,18 @@ class ABFGains:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "ABFGains":
-        """Inverse of :meth:`to_dict` (unknown keys are rejected)."""
+        """Inverse of :meth:`to_dict` (unknown keys are rejected).
+
+        Parameters
+        ----------
+        data
+            Field names and values, as :meth:`to_dict` writes them.
+
+        Raises
+        ------
+        ControllerError
+            On an unknown key or an inadmissible value.
+        """
         known = {"Kp", "varrho", "varpi", "T_s", "gamma", "alpha", "kappa", "c", "name", "source"}
         unknown = sorted(set(data) - known)
         if unknown:

@@ -69,6 +69,8 @@ class Disturbance:
         :math:`T_s` of the held part [s].
     seed
         Seed of the held part.
+    name
+        Label for reports.
     """
 
     constant_Nm: np.ndarray
@@ -102,13 +104,25 @@ class Disturbance:
     # --- constructors ---------------------------------------------------------
     @classmethod
     def none(cls, n: int) -> "Disturbance":
-        """No disturbance."""
+        """No disturbance.
+
+        Parameters
+        ----------
+        n
+            Number of joints.
+        """
         z = np.zeros(n)
         return cls(z, z, z, z, z, name="none")
 
     @classmethod
     def constant(cls, values_Nm: Sequence[float]) -> "Disturbance":
-        """Constant :math:`d`."""
+        """Constant :math:`d = d^c`.
+
+        Parameters
+        ----------
+        values_Nm
+            :math:`d^c` [N m], one value per joint.
+        """
         v = np.array(values_Nm, dtype=float).reshape(-1)
         z = np.zeros(v.size)
         return cls(v, z, z, z, z, name="constant")
@@ -117,7 +131,17 @@ class Disturbance:
     def sinusoid(
         cls, amplitude_Nm: Sequence[float], omega_rad_s: Sequence[float] | float, phase_rad: Sequence[float] | float = 0.0
     ) -> "Disturbance":
-        """:math:`d_i = a_i\\sin(\\omega_i t + \\phi_i)`."""
+        """:math:`d_i = a_i\\sin(\\omega_i t + \\phi_i)`.
+
+        Parameters
+        ----------
+        amplitude_Nm
+            :math:`a` [N m], one value per joint.
+        omega_rad_s
+            :math:`\\omega` [rad/s], per joint or one for all.
+        phase_rad
+            :math:`\\phi` [rad], per joint or one for all.
+        """
         a = np.array(amplitude_Nm, dtype=float).reshape(-1)
         n = a.size
         z = np.zeros(n)
@@ -125,7 +149,17 @@ class Disturbance:
 
     @classmethod
     def uniform(cls, bound_Nm: Sequence[float], sample_period_s: float = 1e-3, seed: int = 0) -> "Disturbance":
-        """Uniform random :math:`d_i \\sim \\mathcal U(-b_i, b_i)`, held over each sample period."""
+        """Uniform random :math:`d_i \\sim \\mathcal U(-b_i, b_i)`, held over each sample period.
+
+        Parameters
+        ----------
+        bound_Nm
+            :math:`b` [N m], one non-negative value per joint.
+        sample_period_s
+            Hold period :math:`T_s` [s].
+        seed
+            Seed of ``numpy.random.default_rng``.
+        """
         b = np.array(bound_Nm, dtype=float).reshape(-1)
         z = np.zeros(b.size)
         return cls(z, z, z, z, b, sample_period_s=sample_period_s, seed=seed, name="uniform")
@@ -164,17 +198,41 @@ class Disturbance:
         return np.concatenate([self.constant_Nm, self.sin_amplitude_Nm, self.sin_omega_rad_s, self.sin_phase_rad])
 
     def continuous(self, t_s: float) -> np.ndarray:
-        """Deterministic part at time ``t_s`` [N m]."""
+        """Deterministic part :math:`d^c + a\\sin(\\omega t + \\phi)` [N m].
+
+        Parameters
+        ----------
+        t_s
+            Time [s].
+        """
         return self.constant_Nm + self.sin_amplitude_Nm * np.sin(self.sin_omega_rad_s * t_s + self.sin_phase_rad)
 
     @staticmethod
     def continuous_sx(t: ca.SX, params: ca.SX, n: int) -> ca.SX:
-        """Symbolic deterministic part from :meth:`parameters`."""
+        """Symbolic deterministic part from :meth:`parameters`.
+
+        Parameters
+        ----------
+        t
+            Time [s] (casadi scalar).
+        params
+            ``[constant, amplitude, omega, phase]``, ``(4n, 1)``.
+        n
+            Number of joints.
+        """
         c, a, w, ph = params[0:n], params[n : 2 * n], params[2 * n : 3 * n], params[3 * n : 4 * n]
         return c + a * ca.sin(w * t + ph)
 
     def held_values(self, n_samples: int, rng: np.random.Generator | None = None) -> np.ndarray:
-        """The held part for ``n_samples`` sample periods, shape ``(n_samples, n)``."""
+        """The held part for ``n_samples`` sample periods, shape ``(n_samples, n)``.
+
+        Parameters
+        ----------
+        n_samples
+            Number of sample periods.
+        rng
+            Random generator; default ``numpy.random.default_rng(seed)``.
+        """
         if not self.has_random_part:
             return np.zeros((n_samples, self.n))
         rng = rng if rng is not None else np.random.default_rng(self.seed)
@@ -254,7 +312,22 @@ class MeasurementNoise:
     def from_snr(
         cls, snr_db: float, reference: FourierReference, t_final_s: float, sample_period_s: float = 1e-3, seed: int = 0
     ) -> "MeasurementNoise":
-        """Noise at ``snr_db`` against the reference's mean-square position and velocity (see the class docstring)."""
+        """Noise at ``snr_db`` against the reference's mean-square position and velocity (see the class docstring).
+
+        Parameters
+        ----------
+        snr_db
+            Signal-to-noise ratio [dB].
+        reference
+            The joint reference whose mean-square :math:`q_r`,
+            :math:`\\dot q_r` set the signal power.
+        t_final_s
+            Length of the run the power is averaged over [s].
+        sample_period_s
+            Hold period :math:`T_s` [s].
+        seed
+            Seed of ``numpy.random.default_rng``.
+        """
         if not math.isfinite(snr_db):
             raise InputError("snr_db", snr_db, "must be a finite number of dB")
         t = np.linspace(0.0, t_final_s, 20001)
@@ -265,7 +338,15 @@ class MeasurementNoise:
         return cls(np.sqrt(p_q / ratio), np.sqrt(p_v / ratio), sample_period_s, seed, float(snr_db))
 
     def samples(self, n_samples: int, rng: np.random.Generator | None = None) -> np.ndarray:
-        """Noise for ``n_samples`` periods, shape ``(n_samples, 2n)`` (``[n_q, n_v]``)."""
+        """Noise for ``n_samples`` periods, shape ``(n_samples, 2n)`` (``[n_q, n_v]``).
+
+        Parameters
+        ----------
+        n_samples
+            Number of sample periods.
+        rng
+            Random generator; default ``numpy.random.default_rng(seed)``.
+        """
         rng = rng if rng is not None else np.random.default_rng(self.seed)
         sig = np.concatenate([self.sigma_q_rad, self.sigma_v_rad_s])
         return rng.standard_normal(size=(n_samples, 2 * self.n)) * sig
@@ -351,7 +432,15 @@ class Payload:
 
     @classmethod
     def at_tip(cls, model: pin.Model, mass_kg: float) -> "Payload":
-        """Point mass at the last frame of the model attached to the last joint (e.g. the flange)."""
+        """Point mass at the last frame of the model attached to the last joint (e.g. the flange).
+
+        Parameters
+        ----------
+        model
+            Pinocchio model of the robot.
+        mass_kg
+            Mass [kg].
+        """
         last = model.njoints - 1
         placement = pin.SE3.Identity()
         for frame in model.frames:
@@ -360,14 +449,35 @@ class Payload:
         return cls(mass_kg, np.array(placement.translation))
 
     def apply(self, model: pin.Model) -> pin.Model:
-        """Copy of ``model`` with the payload's inertia added to the last body."""
+        """Copy of ``model`` with the payload's inertia added to the last body.
+
+        Parameters
+        ----------
+        model
+            Pinocchio model of the robot (not modified).
+        """
         out = model.copy()
         last = out.njoints - 1
         out.appendBodyToJoint(last, pin.Inertia(self.mass_kg, self.com_m, self.inertia_kg_m2), pin.SE3.Identity())
         return out
 
     def sx_terms(self, model: pin.Model, q: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:
-        """Symbolic :math:`\\Delta M(q)` and :math:`\\Delta h(q, \\dot q)` (see Notes)."""
+        """Symbolic :math:`\\Delta M(q)` and :math:`\\Delta h(q, \\dot q)` (see Notes).
+
+        Parameters
+        ----------
+        model
+            Pinocchio model of a serial chain of revolute/prismatic joints.
+        q
+            Joint positions [rad] (casadi ``(n, 1)``).
+        v
+            Joint velocities [rad/s] (casadi ``(n, 1)``).
+
+        Returns
+        -------
+        dM, dh
+            :math:`\\Delta M` ``(n, n)`` [kg m^2] and :math:`\\Delta h` ``(n, 1)`` [N m].
+        """
         n = model.nv
         R = ca.SX.eye(3)
         p = ca.SX.zeros(3, 1)

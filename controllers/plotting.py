@@ -23,10 +23,18 @@ def plot_result(res: Any, kind: str = "overview", *, title: str | None = None):
 
     Parameters
     ----------
+    res
+        The run.
     kind
         ``"overview"`` (q, q_dot with references and box limits, u with its
         limits, error norms with Theorem 2's bounds, ||chi|| with varpi) or
         ``"errors"`` (error norms only, log scale).
+    title
+        Figure title; default from the integrator and step.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     plt = _plt()
     info = res.info
@@ -82,7 +90,23 @@ def plot_result(res: Any, kind: str = "overview", *, title: str | None = None):
 
 
 def plot_batch_errors(batch: Any, epsilon: float, q_star: np.ndarray | None = None, *, title: str = ""):
-    """Scatter of each run's :math:`\\max_{t\\ge T}\\|[e,\\dot e]\\|` against its initial offset, with :math:`\\epsilon`."""
+    """Scatter of each run's :math:`\\max_{t\\ge T}\\|[e,\\dot e]\\|` against its initial offset, with :math:`\\epsilon`.
+
+    Parameters
+    ----------
+    batch
+        A :class:`~controllers.result.BatchResult`.
+    epsilon
+        Theorem 2's :math:`\\epsilon`, drawn as a line (stopped runs are drawn on it).
+    q_star
+        Set-point [rad] the offset is measured from; default the origin.
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4))
     q_star = np.zeros(batch.q0.shape[1]) if q_star is None else np.asarray(q_star)
@@ -101,7 +125,21 @@ def plot_batch_errors(batch: Any, epsilon: float, q_star: np.ndarray | None = No
 
 
 def plot_path(reference_xyz: np.ndarray, actual_xyz: np.ndarray | None = None, *, title: str = ""):
-    """Top view and side view of a Cartesian path [m]."""
+    """Top view and side view of a Cartesian path [m].
+
+    Parameters
+    ----------
+    reference_xyz
+        Reference positions [m], ``(m, 3)``.
+    actual_xyz
+        End-effector positions [m], ``(m, 3)``, or ``None``.
+    title
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(9, 4))
     axes[0].plot(reference_xyz[:, 0], reference_xyz[:, 1], "k--", lw=1, label="reference")

@@ -48,6 +48,8 @@ class FourierReference:
         Cosine and sine coefficients [rad], shape ``(n, H)``.
     name
         Label for reports.
+    description
+        Free text for reports (not compared).
     """
 
     omega_rad_s: float
@@ -76,7 +78,17 @@ class FourierReference:
     # --- constructors -------------------------------------------------------------
     @classmethod
     def set_point(cls, q_star: Sequence[float], harmonics: int = 0, name: str = "set-point") -> "FourierReference":
-        """Constant reference :math:`q_r = q^*` (Theorem 1), with ``harmonics`` zero terms."""
+        """Constant reference :math:`q_r = q^*` (Theorem 1), with ``harmonics`` zero terms.
+
+        Parameters
+        ----------
+        q_star
+            Set-point :math:`q^*` [rad], one value per joint.
+        harmonics
+            Number of zero harmonics to carry (for a shared compiled loop).
+        name
+            Label for reports.
+        """
         q = np.array(q_star, dtype=float).reshape(-1)
         z = np.zeros((q.size, harmonics))
         return cls(1.0, q, z, z.copy(), name=name, description=f"q* = {np.round(q, 6).tolist()} rad")
@@ -94,6 +106,19 @@ class FourierReference:
 
         The paper's R2 reference :math:`[0.3\\sin t, 0.3\\cos t]` is
         ``sinusoid([0.3, 0.3], 1.0, [0, pi/2])``.
+
+        Parameters
+        ----------
+        amplitude
+            :math:`a` [rad], one value per joint.
+        omega_rad_s
+            :math:`\\omega` [rad/s], common to all joints.
+        phase_rad
+            :math:`\\phi` [rad], per joint or one for all.
+        offset
+            :math:`o` [rad], per joint or one for all.
+        name
+            Label for reports.
         """
         amp = np.array(amplitude, dtype=float).reshape(-1)
         n = amp.size
@@ -124,6 +149,8 @@ class FourierReference:
             Period [s].
         harmonics
             Number of harmonics :math:`H`.
+        name
+            Label for reports.
 
         Returns
         -------
@@ -154,7 +181,13 @@ class FourierReference:
         return int(self.A.shape[1])
 
     def with_harmonics(self, H: int) -> "FourierReference":
-        """Same reference padded with zero harmonics up to ``H`` (for a shared compiled loop)."""
+        """Same reference padded with zero harmonics up to ``H`` (for a shared compiled loop).
+
+        Parameters
+        ----------
+        H
+            Number of harmonics of the result (at least :attr:`harmonics`).
+        """
         if H < self.harmonics:
             raise InputError("H", H, f"must be at least the reference's {self.harmonics} harmonics")
         pad = np.zeros((self.n, H - self.harmonics))
@@ -171,7 +204,15 @@ class FourierReference:
     def evaluate(self, t_s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:math:`q_r, \\dot q_r, \\ddot q_r` at time(s) ``t_s``.
 
-        Returns arrays of shape ``(n,)`` for a scalar time, else ``(m, n)``.
+        Parameters
+        ----------
+        t_s
+            Time [s], a scalar or ``(m,)``.
+
+        Returns
+        -------
+        q_r, qd_r, qdd_r
+            [rad], [rad/s], [rad/s^2]: shape ``(n,)`` for a scalar time, else ``(m, n)``.
         """
         t = np.asarray(t_s, dtype=float)
         scalar = t.ndim == 0
@@ -195,7 +236,19 @@ class FourierReference:
 
     @staticmethod
     def sx(t: ca.SX, params: ca.SX, n: int, H: int) -> tuple[ca.SX, ca.SX, ca.SX]:
-        """Symbolic :math:`q_r, \\dot q_r, \\ddot q_r` from a parameter vector (see :meth:`parameters`)."""
+        """Symbolic :math:`q_r, \\dot q_r, \\ddot q_r` from a parameter vector (see :meth:`parameters`).
+
+        Parameters
+        ----------
+        t
+            Time [s] (casadi scalar).
+        params
+            ``[omega, a0, vec(A), vec(B)]``, length :meth:`n_parameters`.
+        n
+            Number of joints.
+        H
+            Number of harmonics.
+        """
         w = params[0]
         a0 = params[1 : 1 + n]
         if H == 0:
@@ -213,5 +266,13 @@ class FourierReference:
 
     @staticmethod
     def n_parameters(n: int, H: int) -> int:
-        """Length of :meth:`parameters` for ``n`` joints and ``H`` harmonics."""
+        """Length of :meth:`parameters`, :math:`1 + n + 2nH`.
+
+        Parameters
+        ----------
+        n
+            Number of joints.
+        H
+            Number of harmonics.
+        """
         return 1 + n + 2 * n * H

@@ -101,7 +101,19 @@ class Metrics:
 
     @classmethod
     def from_samples(cls, t_s: np.ndarray, e: np.ndarray, edot: np.ndarray, window_start_s: float) -> "Metrics":
-        """Metrics from sampled errors [rad], [rad/s] (samples with ``t >= window_start_s``)."""
+        """Metrics from sampled errors (samples with ``t >= window_start_s``).
+
+        Parameters
+        ----------
+        t_s
+            Sample times [s], ``(m,)``.
+        e
+            Position errors [rad], ``(m, n)``.
+        edot
+            Velocity errors [rad/s], ``(m, n)``.
+        window_start_s
+            Start of the window, :math:`t_0 + T` [s].
+        """
         mask = np.asarray(t_s) >= window_start_s - 1e-12
         E, Ed = np.asarray(e)[mask], np.asarray(edot)[mask]
         n = np.asarray(e).shape[1]
@@ -203,7 +215,17 @@ class SimulationResult:
         return self.v - self.v_ref
 
     def event(self, kind: str) -> Event | None:
-        """The event of that kind, if it happened."""
+        """The event of that kind, if it happened.
+
+        Parameters
+        ----------
+        kind
+            One of :data:`EVENT_KINDS`.
+
+        Returns
+        -------
+        Event or None
+        """
         for ev in self.events:
             if ev.kind == kind:
                 return ev
@@ -221,7 +243,15 @@ class SimulationResult:
         return self.completed and not any(ev.kind in bad for ev in self.events)
 
     def plot(self, kind: str = "overview", **kwargs: Any):
-        """Plot the run (see :func:`controllers.plotting.plot_result`); returns the figure."""
+        """Plot the run (see :func:`controllers.plotting.plot_result`); returns the figure.
+
+        Parameters
+        ----------
+        kind
+            ``"overview"`` or ``"errors"``.
+        **kwargs
+            Passed to :func:`~controllers.plotting.plot_result` (``title``).
+        """
         from .plotting import plot_result
 
         return plot_result(self, kind=kind, **kwargs)

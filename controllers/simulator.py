@@ -96,6 +96,18 @@ def compile_function(fn: ca.Function, *, opt: str = "-O2") -> ca.Function:
 
     Falls back to the uncompiled function (casadi's virtual machine) if no C
     compiler works; a warning is logged.
+
+    Parameters
+    ----------
+    fn
+        The function to compile.
+    opt
+        Optimisation flag passed to the C compiler (``$CC``, default ``gcc``).
+
+    Returns
+    -------
+    casadi.Function
+        The loaded shared library (``casadi.external``), or ``fn`` itself.
     """
     with tempfile.TemporaryDirectory() as tmp:
         cname = f"{fn.name()}.c"
@@ -336,7 +348,18 @@ class ClosedLoop:
 
     # --- compiled blocks ----------------------------------------------------------
     def chunk(self, m: int, r: int, compiled: bool = True) -> ca.Function:
-        """``(xa, W[n x r], NZ[2n x r], h, p) -> XA[n_aug x r]``: ``r`` sample periods of ``m`` RK4 steps each."""
+        """``(xa, W[n x r], NZ[2n x r], h, p) -> XA[n_aug x r]``: ``r`` sample periods of ``m`` RK4 steps each.
+
+        Parameters
+        ----------
+        m
+            RK4 steps per sample period.
+        r
+            Sample periods per call.
+        compiled
+            Compile to C (:func:`compile_function`); ``False`` keeps casadi's
+            virtual machine.
+        """
         key = (m, r, compiled)
         if key in self._compiled:
             return self._compiled[key]
@@ -450,13 +473,33 @@ class Simulator:
         return _RunSetup(state, p, x0)
 
     def spectral_radius(self, q0: np.ndarray, v0: np.ndarray, t0_s: float = 0.0) -> float:
-        """:math:`\\rho` of the closed-loop Jacobian at the initial state [1/s] (the fastest mode)."""
+        """:math:`\\rho` of the closed-loop Jacobian at the initial state [1/s] (the fastest mode).
+
+        Parameters
+        ----------
+        q0
+            Initial joint positions [rad].
+        v0
+            Initial joint velocities [rad/s].
+        t0_s
+            Initial time [s].
+        """
         s = self._setup(q0, v0, t0_s, None, None)
         J = np.array(self.loop.rhs_jac(t0_s, s.x0, np.zeros(self.n), np.zeros(2 * self.n), s.p))
         return float(np.max(np.abs(np.linalg.eigvals(J))))
 
     def default_step(self, q0: np.ndarray, v0: np.ndarray, t0_s: float = 0.0) -> tuple[float, int]:
-        """Default step :math:`h = T_s/m` with :math:`h\\rho \\le 1` (module docstring); returns ``(h, m)``."""
+        """Default step :math:`h = T_s/m` with :math:`h\\rho \\le 1` (module docstring); returns ``(h, m)``.
+
+        Parameters
+        ----------
+        q0
+            Initial joint positions [rad].
+        v0
+            Initial joint velocities [rad/s].
+        t0_s
+            Initial time [s].
+        """
         rho = self.spectral_radius(q0, v0, t0_s)
         m = max(1, int(math.ceil(self.Ts * rho - 1e-9)))
         return self.Ts / m, m
@@ -672,6 +715,10 @@ class Simulator:
             Initial states, ``(N, n)``.
         t_final_s
             End time [s].
+        t0_s
+            Initial time [s].
+        c
+            Safety margin of every run (see :meth:`ABFController.start`).
         dt_s
             Common step; default the smallest default step over the batch.
         seed
@@ -814,6 +861,22 @@ class Simulator:
 
         Metrics come from the samples (one per sample period), events from the
         samples and stages.
+
+        Parameters
+        ----------
+        q0, v0
+            Initial true state [rad], [rad/s].
+        t_final_s
+            End time [s].
+        t0_s
+            Initial time [s].
+        c
+            Safety margin (see :meth:`ABFController.start`).
+        dt_s
+            Step [s], must divide the sample period; default from the fastest mode.
+        forward_dynamics
+            ``qdd = f(q, v, u_net)``; default :meth:`python_forward_dynamics`
+            (Pinocchio's ``aba``).
         """
         fd = forward_dynamics or self.python_forward_dynamics()
         ctrl, dist, n = self.controller, self.disturbance, self.n
@@ -923,6 +986,22 @@ class Simulator:
         time, so the integration restarts at every sample period when there
         are any; otherwise it runs in one call. The barrier
         :math:`\\varpi - \\|\\chi\\| = 0` is a terminal event.
+
+        Parameters
+        ----------
+        q0, v0
+            Initial true state [rad], [rad/s].
+        t_final_s
+            End time [s].
+        t0_s
+            Initial time [s].
+        c
+            Safety margin (see :meth:`ABFController.start`).
+        method
+            ``"Radau"``, ``"BDF"``, ``"LSODA"`` (with the Jacobian) or any
+            other ``solve_ivp`` method.
+        rtol, atol
+            Relative and absolute tolerances of ``solve_ivp``.
         """
         from scipy.integrate import solve_ivp
 

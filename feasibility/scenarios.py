@@ -81,7 +81,19 @@ class TricuspidPath:
     period_s: float = 20.0
 
     def position(self, t_s: np.ndarray) -> np.ndarray:
-        """:math:`p(t)` [m], shape ``(m, 3)``."""
+        """:math:`p(t)` [m], shape ``(m, 3)``.
+
+        .. math::
+
+            p(t) = p_0 + a\\,[2\\cos\\theta + \\cos 2\\theta - 3,\\
+                   2\\sin\\theta - \\sin 2\\theta,\\ 0]^\\top,
+            \\qquad \\theta = 2\\pi t / P .
+
+        Parameters
+        ----------
+        t_s
+            Times [s], a scalar or ``(m,)``.
+        """
         th = 2 * PI * np.asarray(t_s, float).reshape(-1) / self.period_s
         a = self.size_m
         x = a * (2 * np.cos(th) + np.cos(2 * th)) - 3 * a
@@ -131,6 +143,23 @@ def _ik_path(model, path: TricuspidPath, q_center: np.ndarray, samples: int) -> 
 def tricuspid_reference(robot, q_center: np.ndarray, size_m: float = 0.03, period_s: float = 20.0,
                         samples: int = 1000, harmonics: int = 24):
     """Joint reference of the tricuspid path by inverse kinematics and a Fourier fit.
+
+    Parameters
+    ----------
+    robot
+        A :class:`feasibility.robot.Robot` (its Pinocchio model; the end
+        effector is the model's last frame).
+    q_center
+        Configuration whose end-effector position starts the path and whose
+        orientation is held [rad]; also the null-space target of redundant arms.
+    size_m
+        Scale :math:`a` of the deltoid [m].
+    period_s
+        Period :math:`P` of one loop [s].
+    samples
+        Inverse-kinematics samples over one period.
+    harmonics
+        Harmonics of the Fourier fit.
 
     Returns
     -------
@@ -185,7 +214,43 @@ class PaperNumbers:
 
 @dataclass(frozen=True)
 class Scenario:
-    """One of the paper's simulation scenarios."""
+    """One of the paper's simulation scenarios.
+
+    Attributes
+    ----------
+    name
+        Scenario name (key of :data:`SCENARIOS`).
+    robot
+        Built-in robot name.
+    box
+        Name of the constraint box (:meth:`feasibility.robot.Robot.box`).
+    gains
+        Fields of :class:`controllers.gains.ABFGains` except ``T_s``.
+    T_s
+        Prescribed time :math:`T` [s].
+    t_final_s
+        Run length [s].
+    reference
+        ``"r2-sinusoid"`` or ``"tricuspid"``.
+    disturbance
+        ``"cao-r2"``, ``"uniform"`` or ``"none"``.
+    uniform_bound_Nm
+        Bounds of the uniform disturbance [N m], one per joint.
+    snr_db
+        Measurement-noise SNR [dB], or ``None`` for no noise.
+    offset_deg
+        Initial offset :math:`q(0) - q_r(0)` on every joint [deg] (report edge).
+    q_center
+        Centre configuration of the tricuspid path [rad].
+    paper
+        The numbers the paper prints (:class:`PaperNumbers`), if any.
+    cartesian_paper_pct
+        The paper's Cartesian maximum errors [% per axis], if printed.
+    section
+        Where in the paper the scenario comes from.
+    notes
+        Choices and remarks carried into the reports.
+    """
 
     name: str
     robot: str
@@ -492,6 +557,9 @@ def run_scenario(name: str, *, t_final_s: float | None = None, record_every: int
         Override the run length [s] (the metrics window starts at :math:`T` regardless).
     record_every
         Record every ``record_every``-th sample period.
+    progress
+        Reserved for a progress callback (fraction done); currently not
+        called, a single compiled run reports no progress.
     """
     scn = SCENARIOS.get(name)
     if scn is None:

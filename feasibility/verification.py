@@ -92,7 +92,10 @@ class VerificationResult:
     worst
         The worst run (largest :math:`\\max_{t\\ge T}\\|[e,\\dot e]\\|/\\epsilon`, failures first).
     epsilon
-        Theorem 2's :math:`\\epsilon`; ``e_bound_rad``, ``edot_bound_rad_s`` its two parts.
+        Theorem 2's :math:`\\epsilon`.
+    e_bound_rad, edot_bound_rad_s
+        Its two parts, :math:`\\varpi/K_{p_{\\min}}` [rad] and
+        :math:`\\varpi(1 + K_{p_{\\max}}/K_{p_{\\min}})` [rad/s].
     achieved
         Achieved :math:`\\|e\\|`, :math:`\\|\\dot e\\|` at and after :math:`T` (max over runs) and
         the tightest :math:`\\epsilon` the runs support.
@@ -102,8 +105,12 @@ class VerificationResult:
         The :class:`controllers.result.BatchResult`.
     viable_set
         The set's summary.
+    gains
+        The controller gains used (:meth:`controllers.gains.ABFGains.to_dict`).
     falsification
         The falsification search's outcome, if run.
+    settings
+        Sample counts, seed, simulated margin, box, step, wall time.
     """
 
     robot: str
@@ -208,8 +215,14 @@ def verify_viable_set(
         Set-point; default the origin.
     sigma
         :math:`\\sigma` of Theorem 1 (``"lower"``, ``"mid"`` or a number).
+    bound_settings
+        Settings of :func:`feasibility.bounds.compute_bounds`; default its defaults.
+    threads
+        Threads of the batch simulation.
     falsify_evals
         If positive, run :func:`falsify` with this many simulations.
+    progress
+        Called with a message at each stage; default logging at INFO.
     """
     from .robot import Robot
 
@@ -337,6 +350,26 @@ def falsify(vs, sim, gains, T_s: float, margin_s: float, *, start_q=None, evals:
     (scipy) maximises the badness
     :math:`\\max(\\max_{t \\ge T}\\|[e, \\dot e]\\|/\\epsilon,\\ 1 - \\min_t(\\varpi - \\|\\chi\\|)/\\varpi,\\
     1 - \\min \\text{box margins})`, with a stopped run scored 10.
+
+    Parameters
+    ----------
+    vs
+        The viable set (:class:`feasibility.viable_set.ViableSet`).
+    sim
+        Simulator of the set-point loop (:class:`controllers.simulator.Simulator`).
+    gains
+        The controller gains (for :math:`\\epsilon` and :math:`\\varpi`).
+    T_s
+        Prescribed time [s].
+    margin_s
+        Simulated time after :math:`T` [s].
+    start_q
+        Initial state to start the search from (its direction from
+        :math:`q^*` is used); default a random direction.
+    evals
+        Largest number of simulations.
+    seed
+        Seed of the random starting direction.
     """
     from scipy.optimize import minimize
 
