@@ -57,7 +57,7 @@ import casadi as ca
 import numpy as np
 
 from .box import ConstraintBox
-from .interval import SAFE, TINY, IntervalFunction, down, up
+from .interval import SAFE, TINY, AffineForm, IntervalFunction, TrigPolynomial, down, trig_degrees, up
 
 __all__ = ["CertifiedBound", "certify_bounds", "format_certified", "CertifySettings"]
 
@@ -168,6 +168,10 @@ class CertifySettings:
     ----------
     batch
         Sub-boxes split per step (each gives two children, bounded together).
+    max_grid_points
+        Largest sampling grid for the exact trigonometric-polynomial form of
+        a term (:class:`feasibility.interval.TrigPolynomial`); larger terms
+        use Taylor models along the casadi graph.
     max_vertices_dim
         Up to this many active dimensions the affine part is maximised over
         all vertices; beyond, a first-order bound is used.
@@ -185,6 +189,7 @@ class CertifySettings:
 
     batch: int = 256
     max_vertices_dim: int = 8
+    max_grid_points: int = 400_000
     max_sphere_dims: int = 8
     use_base_invariance: bool = True
     history_every_s: float = 1.0
@@ -195,7 +200,7 @@ def _gamma(k: int) -> float:
     return k * _U / (1.0 - k * _U)
 
 
-def eig_bounds(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def eig_bounds(A: np.ndarray, full: bool = False):
     """Float eigenvalues of symmetric float matrices with a rigorous error bound.
 
     Parameters
@@ -203,12 +208,17 @@ def eig_bounds(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
     A
         ``(..., n, n)`` symmetric float matrices (only the lower triangle is read).
 
+    full
+        Also return all eigenvalues and :math:`\\|F\\|_2`.
+
     Returns
     -------
-    lam_min, lam_max, eps, X
+    lam_min, lam_max, eps, X[, lam, f_norm]
         The computed extreme eigenvalues, a bound ``eps`` with
         :math:`|\\lambda_k(A) - \\hat\\lambda_k| \\le \\varepsilon` for every ``k``
-        (sorted pairing), and the computed eigenvectors.
+        (sorted pairing), and the computed eigenvectors; with ``full`` also
+        the computed eigenvalues (ascending) and the bound of
+        :math:`\\|X^\\top X - I\\|_2`.
 
     Notes
     -----
@@ -237,7 +247,65 @@ def eig_bounds(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
         eps = SAFE * SAFE * (SAFE * r_norm + 2.0 * f_norm * nL) / np.sqrt(np.maximum(1.0 - f_norm, 0.0)) + TINY
     eps = np.where(f_norm < 0.5, eps, np.inf)
     eps = np.where(np.isfinite(lam).all(axis=-1), eps, np.inf)
+    if full:
+        return lam[..., 0], lam[..., -1], eps, X, lam, f_norm
     return lam[..., 0], lam[..., -1], eps, X
+
+
+_SIGMAS = np.array([1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 1e-2, 3e-3, 1e-3, 1e-4])
+
+
+def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_norm: np.ndarray, E: np.ndarray,
+                          largest: bool) -> np.ndarray:
+    """Rigorous bound of :math:`\\lambda_{\\max}(A + P)` (or :math:`-\\lambda_{\\min}`) for every :math:`|P| \\le E`.
+
+    Parameters
+    ----------
+    lam, X, eps, f_norm
+        From :func:`eig_bounds` (``full=True``) of the float matrices ``A`` ``(..., n, n)``.
+    E
+        Entrywise majorants ``(..., n, n)`` (broadcast against ``A``).
+    largest
+        Bound :math:`\\lambda_{\\max}` from above (True) or :math:`\\lambda_{\\min}` from below,
+        returned negated (False).
+
+    Notes
+    -----
+    With the polar factor :math:`Q` of :math:`X`, :math:`A + P` is similar to
+    :math:`\\hat\\Lambda + F'` with :math:`|F'| \\le \\hat E = (|X| + \\eta)^\\top E (|X| + \\eta) + \\varepsilon`,
+    :math:`\\eta = \\|X^\\top X - I\\|_2 \\ge \\|Q - X\\|_2`. Gershgorin's theorem for
+    :math:`S^{-1}(\\hat\\Lambda + F')S`, :math:`S = \\mathrm{diag}(\\sigma, \\dots, 1, \\dots, \\sigma)` (1 at
+    the extreme eigenvalue :math:`t`), bounds the extreme eigenvalue by
+    :math:`\\max(\\hat\\lambda_t + \\hat E_{tt} + \\sigma\\sum_{k \\ne t}\\hat E_{tk},\\;
+    \\max_{j \\ne t} \\hat\\lambda_j + \\sum_{k \\ne t}\\hat E_{jk} + \\hat E_{jt}/\\sigma)`; the
+    best of a few :math:`\\sigma` is kept. A perturbation concentrated away from
+    the extreme eigenvector then costs little, where Weyl's
+    :math:`\\|E\\|_2` would count it in full.
+    """
+    n = lam.shape[-1]
+    absX = np.abs(X) + f_norm[..., None, None]
+    Eh = np.swapaxes(absX, -1, -2) @ E @ absX
+    Eh = SAFE * (SAFE * Eh + eps[..., None, None]) + TINY
+    t = n - 1 if largest else 0
+    sgn = 1.0 if largest else -1.0
+    lam_s = sgn * lam  # bound the largest of sgn * eigenvalues from above
+    row_t = Eh[..., t, :]
+    off_t = np.sum(row_t, axis=-1) - row_t[..., t]
+    mask = np.ones(n, dtype=bool)
+    mask[t] = False
+    Eo = Eh[..., mask, :]  # rows j != t
+    rest_o = np.sum(Eo[..., mask], axis=-1)  # columns k != t (the diagonal k = j included)
+    col_t = Eo[..., t]
+    sig = _SIGMAS.reshape((-1,) + (1,) * lam.ndim)  # (S, ..., 1)
+    # each disc is lambda + (non-negative sum); 4u of every magnitude covers the rounding
+    grow = 1.0 + 8.0 * _U
+    lt = lam_s[..., t]
+    disc_t = lt + grow * (row_t[..., t] + sig[..., 0] * off_t) + 4.0 * _U * np.abs(lt)
+    lo_ = lam_s[..., mask]
+    disc_o = np.max(lo_ + grow * (rest_o + col_t / sig) + 4.0 * _U * np.abs(lo_), axis=-1)
+    best = np.min(np.maximum(disc_t, disc_o), axis=0)
+    return up(up(best))
+
 
 
 def _sym_majorant_norm(E: np.ndarray) -> np.ndarray:
@@ -249,6 +317,38 @@ def _sym_majorant_norm(E: np.ndarray) -> np.ndarray:
     one = np.max(np.sum(E, axis=-2), axis=-1)
     inf = np.max(np.sum(E, axis=-1), axis=-1)
     return SAFE * np.minimum(fro, np.sqrt(one * inf)) + TINY
+
+
+def _trig_form(f: ca.Function, dims: list[int], settings: CertifySettings) -> TrigPolynomial | None:
+    """The exact trigonometric-polynomial form of ``f`` in ``dims`` when it exists and its grid is small enough."""
+    deg = trig_degrees(f)
+    if deg is None or not dims:
+        return None
+    D = deg.max(axis=0)
+    if any(D[i] == 0 for i in dims) or any(D[i] > 0 for i in range(deg.shape[1]) if i not in dims):
+        return None
+    points = int(np.prod([2 * D[i] + 1 for i in dims]))
+    if points > settings.max_grid_points:
+        log.info("%s: trigonometric grid of %d points is too large; using graph Taylor models", f.name(), points)
+        return None
+    return TrigPolynomial(f, dims)
+
+
+class _UpperTriangle:
+    """Taylor models of a symmetric matrix function from those of its upper triangle, in column-major layout."""
+
+    def __init__(self, tp: TrigPolynomial, n: int) -> None:
+        self.tp = tp
+        tri = {}
+        for j in range(n):
+            for i in range(j + 1):
+                tri[(i, j)] = len(tri)
+        self.index = np.array([tri[(min(i, j), max(i, j))] for j in range(n) for i in range(n)])
+
+    def affine(self, centre: np.ndarray, radius: np.ndarray) -> AffineForm:
+        A = self.tp.taylor_model(centre, radius)
+        k = self.index
+        return AffineForm(A.c[:, k], A.g[:, k], A.e[:, k], A.share[:, k])
 
 
 # --- the quantities -----------------------------------------------------------------------
@@ -300,17 +400,21 @@ class _Eigen(_Quantity):
     """:math:`\\lambda_{\\max}(M)` (``largest``) or :math:`-\\lambda_{\\min}(M)` on the box."""
 
     def __init__(self, fM: ca.Function, n: int, dims: list[int], fixed: np.ndarray, largest: bool,
-                 settings: CertifySettings) -> None:
+                 settings: CertifySettings, trig: "_UpperTriangle | None" = None) -> None:
         super().__init__(len(dims), settings)
         self.fM = fM
         self.iM = IntervalFunction(fM)
+        self.trig = trig
         self.n = n
         self.dims = dims
         self.fixed = fixed
         self.largest = largest
         self.name = "M_max" if largest else "M_min"
         self.kind = "sup" if largest else "inf"
-        self.method = "first-order Taylor models, vertex maximisation, rigorous eigenvalue residual bounds"
+        self.method = (
+            ("exact trigonometric-polynomial form, second-order expansion" if trig else "first-order Taylor models")
+            + ", vertex maximisation, rigorous eigenvalue residual bounds"
+        )
 
     def _full(self, qd: np.ndarray) -> np.ndarray:
         q = np.broadcast_to(self.fixed, (qd.shape[0], self.fixed.size)).copy()
@@ -322,10 +426,13 @@ class _Eigen(_Quantity):
 
     def upper(self, centre, radius):
         N, n = centre.shape[0], self.n
-        qc = self._full(centre)
-        rad = np.zeros_like(qc)
-        rad[:, self.dims] = radius
-        (A,) = self.iM.affine([qc], [rad], [(0, i) for i in self.dims])
+        if self.trig is not None:
+            A = self.trig.affine(centre, radius)
+        else:
+            qc = self._full(centre)
+            rad = np.zeros_like(qc)
+            rad[:, self.dims] = radius
+            (A,) = self.iM.affine([qc], [rad], [(0, i) for i in self.dims])
         Mc = A.c.reshape(N, n, n).swapaxes(1, 2)  # column-major nonzeros -> (row, col)
         G = A.g.reshape(N, n, n, self.d).swapaxes(1, 2)
         E = A.e.reshape(N, n, n).swapaxes(1, 2)
@@ -335,17 +442,21 @@ class _Eigen(_Quantity):
             V = off.shape[1]
             Av = Mc[:, None] + off.reshape(N, V, n, n)
             E = E + err.reshape(N, n, n) + _U * np.abs(Mc) + _U * np.max(np.abs(Av), axis=1)
-            lmin, lmax, eps, _ = eig_bounds(Av)
+            lmin, lmax, eps, X, lam, fn = eig_bounds(Av, full=True)
+            E = np.maximum(E, E.swapaxes(1, 2))
             ext = up(lmax + eps) if self.largest else up(eps - lmin)
-            bound = np.max(ext, axis=1)
+            weyl = up(np.max(ext, axis=1) + _sym_majorant_norm(E))
+            gersh = np.max(extreme_eig_perturbed(lam, X, eps, fn, E[:, None], self.largest), axis=1)
         else:
-            lmin, lmax, eps, _ = eig_bounds(Mc)
+            lmin, lmax, eps, X, lam, fn = eig_bounds(Mc, full=True)
             spread = _first_order_spread(Gf, radius).reshape(N, n, n)
             E = E + spread
-            bound = up(lmax + eps) if self.largest else up(eps - lmin)
-        E = np.maximum(E, E.swapaxes(1, 2))
-        # every float operation on the way is rounded up by one ulp: sound for either sign
-        ub = up(bound + _sym_majorant_norm(E))
+            E = np.maximum(E, E.swapaxes(1, 2))
+            ext = up(lmax + eps) if self.largest else up(eps - lmin)
+            weyl = up(ext + _sym_majorant_norm(E))
+            gersh = extreme_eig_perturbed(lam, X, eps, fn, E, self.largest)
+        # both are rigorous (every float step rounded up): keep the smaller
+        ub = np.minimum(weyl, gersh)
         score = np.sum(A.share, axis=1) + 1e-9 * radius * np.sum(np.abs(Gf), axis=1)
         return np.where(np.isnan(ub), np.inf, ub), score
 
@@ -363,9 +474,9 @@ class _Eigen(_Quantity):
         E = A.e.reshape(1, n, n).swapaxes(1, 2)
         E = np.maximum(E, E.swapaxes(1, 2))
         lmin, lmax, eps, _ = eig_bounds(Mc)
-        e = eps + _sym_majorant_norm(E)
-        val = (lmax - e) if self.largest else (-lmin - e)
-        return float(down(down(val))[0])
+        # attained end: a lower bound of the maximised quantity at q (Weyl, point enclosure)
+        weyl = (lmax - eps - _sym_majorant_norm(E)) if self.largest else (-lmin - eps - _sym_majorant_norm(E))
+        return float(down(down(weyl))[0])
 
 
 class _Gravity(_Quantity):
@@ -374,18 +485,25 @@ class _Gravity(_Quantity):
     name = "G_max"
     method = "first-order Taylor models, vertex maximisation of the Euclidean norm"
 
-    def __init__(self, fG: ca.Function, n: int, dims: list[int], fixed: np.ndarray, settings: CertifySettings) -> None:
+    def __init__(self, fG: ca.Function, n: int, dims: list[int], fixed: np.ndarray, settings: CertifySettings,
+                 trig: TrigPolynomial | None = None) -> None:
         super().__init__(len(dims), settings)
         self.fG, self.iG, self.n, self.dims, self.fixed = fG, IntervalFunction(fG), n, dims, fixed
+        self.trig = trig
+        if trig is not None:
+            self.method = "exact trigonometric-polynomial form, second-order expansion, vertex maximisation of the Euclidean norm"
 
     _full = _Eigen._full
 
     def upper(self, centre, radius):
         N = centre.shape[0]
-        qc = self._full(centre)
-        rad = np.zeros_like(qc)
-        rad[:, self.dims] = radius
-        (A,) = self.iG.affine([qc], [rad], [(0, i) for i in self.dims])
+        if self.trig is not None:
+            A = self.trig.taylor_model(centre, radius)
+        else:
+            qc = self._full(centre)
+            rad = np.zeros_like(qc)
+            rad[:, self.dims] = radius
+            (A,) = self.iG.affine([qc], [rad], [(0, i) for i in self.dims])
         if self.d == 0:
             norms = np.sqrt(np.sum(A.c * A.c, axis=1))
             e = A.e + _U * np.abs(A.c)
@@ -935,11 +1053,15 @@ def certify_bounds(
         Mexpr = dyn.M(q_inv)
         fM = ca.Function("M_inv", [q], [Mexpr])
         dims = _depends(Mexpr, q, n)
+        fMtri = ca.Function("M_upper", [q], [ca.vertcat(*[Mexpr[i, j] for j in range(n) for i in range(j + 1)])])
+        say("building the trigonometric-polynomial form of M")
+        tpM = _trig_form(fMtri, dims, s)
+        trigM = None if tpM is None else _UpperTriangle(tpM, n)
         for largest, name in ((True, "M_max"), (False, "M_min")):
             if name not in names:
                 continue
             say(f"certifying {name} over {len(dims)} joints (budget {budget_s:g} s)")
-            prob = _Eigen(fM, n, dims, fixed, largest, s)
+            prob = _Eigen(fM, n, dims, fixed, largest, s, trigM)
             st = [x[dims] for x in starts(name)]
             out[name] = _run(prob, lo_box[dims], hi_box[dims], budget_s, rel_gap, st, say, inv_note)
         if "M_min" in out:
@@ -963,8 +1085,10 @@ def certify_bounds(
         Gexpr = dyn.G(q)
         fG = ca.Function("G", [q], [Gexpr])
         dims = _depends(Gexpr, q, n)
+        say("building the trigonometric-polynomial form of G")
+        tpG = _trig_form(fG, dims, s)
         say(f"certifying G_max over {len(dims)} joints (budget {budget_s:g} s)")
-        prob = _Gravity(fG, n, dims, fixed, s)
+        prob = _Gravity(fG, n, dims, fixed, s, tpG)
         st = [x[dims] for x in starts("G_max")]
         out["G_max"] = _run(prob, lo_box[dims], hi_box[dims], budget_s, rel_gap, st, say, "")
     if "F_max" in names:

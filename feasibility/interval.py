@@ -33,6 +33,7 @@ entries over the whole box. That is what a centred (mean-value) form needs,
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 from dataclasses import dataclass
@@ -845,3 +846,376 @@ def _affine(self: IntervalFunction, centre: Sequence[np.ndarray], radius: Sequen
 
 
 IntervalFunction.affine = _affine  # type: ignore[attr-defined]
+
+
+# --- trigonometric polynomials ---------------------------------------------------------
+def trig_degrees(function: ca.Function) -> np.ndarray | None:
+    """Structural degree of each output in each input entry, or None if not a trigonometric polynomial.
+
+    The single input ``q`` must enter only through ``sin(q_i)`` and
+    ``cos(q_i)``, combined by ``+``, ``-``, ``*``, squares and constants. The
+    degree of each output nonzero in each :math:`q_i` is then at most the
+    returned count (sine or cosine: 1, sums: maximum, products: sum), and
+    the output is a trigonometric polynomial of that degree in :math:`q_i`.
+
+    Returns
+    -------
+    ndarray or None
+        ``(nnz_out, nnz_in)`` integer degrees; None when the structure does not hold.
+    """
+    if function.n_in() != 1 or function.n_out() != 1 or not function.is_a("SXFunction"):
+        return None
+    n = function.nnz_in(0)
+    w: list = [None] * function.sz_w()
+    out = np.zeros((function.nnz_out(0), n), dtype=int)
+    zero = np.zeros(n, dtype=int)
+    for k in range(function.n_instructions()):
+        op = function.instruction_id(k)
+        a = function.instruction_input(k)
+        r = function.instruction_output(k)
+        if op == ca.OP_CONST:
+            w[r[0]] = zero
+        elif op == ca.OP_INPUT:
+            w[r[0]] = ("input", a[1])
+        elif op in (ca.OP_SIN, ca.OP_COS):
+            x = w[a[0]]
+            if not isinstance(x, tuple):
+                if isinstance(x, np.ndarray) and not x.any():
+                    w[r[0]] = zero  # sine of a constant
+                    continue
+                return None
+            deg = zero.copy()
+            deg[x[1]] = 1
+            w[r[0]] = deg
+        elif op == ca.OP_OUTPUT:
+            x = w[a[0]]
+            if isinstance(x, tuple):
+                return None
+            out[r[1]] = x
+        else:
+            xs = [w[i] for i in a]
+            if any(isinstance(x, tuple) for x in xs):
+                return None  # the input used outside a sine or cosine
+            if op in (ca.OP_ADD, ca.OP_SUB):
+                w[r[0]] = np.maximum(xs[0], xs[1])
+            elif op == ca.OP_MUL:
+                w[r[0]] = xs[0] + xs[1]
+            elif op == ca.OP_SQ:
+                w[r[0]] = 2 * xs[0]
+            elif op in (ca.OP_NEG, ca.OP_TWICE):
+                w[r[0]] = xs[0]
+            else:
+                return None
+    return out
+
+
+def _arb_to_mid_rad(x: flint.arb) -> tuple[float, float]:
+    m = float(x.mid())
+    return m, 2.0 * float(x.rad()) + float(np.spacing(abs(m))) + 5e-324
+
+
+_KTRIG_CACHE: dict[tuple[float, int], np.ndarray] = {}
+
+
+def _trig_harmonics(values: np.ndarray, K: int) -> np.ndarray:
+    """``(N, 2K+1)`` basis ``[1, cos x, sin x, ..., cos Kx, sin Kx]`` at float ``values``.
+
+    Entries are Arb midpoints: within :math:`2^{-51}` of the exact values.
+    """
+    uniq, inv_idx = np.unique(values, return_inverse=True)
+    table = np.empty((uniq.size, 2 * K + 1))
+    for i, x in enumerate(uniq.tolist()):
+        hit = _KTRIG_CACHE.get((x, K))
+        if hit is None:
+            row = [1.0]
+            ax = flint.arb(x)
+            for k in range(1, K + 1):
+                s, c = (ax * k).sin_cos()
+                row += [float(c.mid()), float(s.mid())]
+            hit = np.array(row)
+            if len(_KTRIG_CACHE) > _TRIG_CACHE_MAX:
+                _KTRIG_CACHE.clear()
+            _KTRIG_CACHE[(x, K)] = hit
+        table[i] = hit
+    return table[inv_idx.reshape(-1)]
+
+
+def _basis_derivative(K: int, order: int) -> np.ndarray:
+    """Matrix ``D`` with ``phi^(order) = D phi`` on the basis ``[1, cos, sin, ..., cos K, sin K]``."""
+    B = 2 * K + 1
+    D = np.zeros((B, B))
+    D[0, 0] = 1.0 if order == 0 else 0.0
+    for k in range(1, K + 1):
+        c, s = 2 * k - 1, 2 * k
+        # d/dx [cos kx, sin kx] = k [-sin kx, cos kx]
+        R = np.array([[0.0, -k], [k, 0.0]])
+        P = np.linalg.matrix_power(R, order)
+        D[c, c], D[c, s] = P[0, 0], P[0, 1]
+        D[s, c], D[s, s] = P[1, 0], P[1, 1]
+    return D
+
+
+class TrigPolynomial:
+    """Exact trigonometric-polynomial form of a casadi Function, with rigorous coefficients.
+
+    .. math::
+
+        f(q) = \\sum_\\alpha a_\\alpha \\prod_{m} \\varphi_{\\alpha_m}(q_{i_m}),
+        \\qquad \\varphi \\in \\{1, \\cos kx, \\sin kx\\}
+
+    The structural degree :math:`D_m` in each variable (:func:`trig_degrees`)
+    makes the discrete Fourier transform on :math:`2D_m + 1` points per
+    variable exact; the samples are rigorous enclosures of ``f`` at float grid
+    points, the 1-D interpolation matrices are inverted in Arb ball
+    arithmetic, so every coefficient is enclosed in ``mid -/+ rad``.
+    Frequencies whose coefficients are all negligible are dropped and their
+    total magnitude kept as a uniform error ``tau``.
+
+    Parameters
+    ----------
+    function
+        casadi SX Function of one input ``q`` that is a trigonometric
+        polynomial in it (:func:`trig_degrees` not None).
+    dims
+        Input entries the polynomial is taken in (default: every entry with a
+        positive degree).
+    chunk
+        Grid points evaluated per pass.
+    drop_rel
+        A frequency of one variable is dropped when, for every output, the
+        magnitudes of its coefficients sum to at most ``drop_rel`` times the
+        largest total magnitude of an output (a uniform absolute error).
+
+    Raises
+    ------
+    ValueError
+        If ``function`` is not a trigonometric polynomial.
+    """
+
+    def __init__(self, function: ca.Function, dims: Sequence[int] | None = None, chunk: int = 16384,
+                 drop_rel: float = 1e-9) -> None:
+        deg = trig_degrees(function)
+        if deg is None:
+            raise ValueError(
+                f"casadi Function {function.name()!r} is not a trigonometric polynomial of its input; "
+                "use IntervalFunction.affine instead"
+            )
+        D_all = deg.max(axis=0)
+        self.dims = list(dims) if dims is not None else [i for i in range(deg.shape[1]) if D_all[i] > 0]
+        self.n_in = deg.shape[1]
+        self.m = deg.shape[0]
+        D = [int(max(D_all[i], 0)) for i in self.dims]
+        self.function = function
+        grids = [np.array([2.0 * math.pi * s / (2 * Dm + 1) for s in range(2 * Dm + 1)]) for Dm in D]
+        # rigorous samples on the grid
+        mesh = np.stack(np.meshgrid(*grids, indexing="ij"), axis=-1).reshape(-1, len(D)) if D else np.zeros((1, 0))
+        ifun = IntervalFunction(function)
+        P = mesh.shape[0]
+        mid = np.empty((P, self.m))
+        rad = np.empty((P, self.m))
+        for start in range(0, P, chunk):
+            q = np.zeros((min(chunk, P - start), self.n_in))
+            q[:, self.dims] = mesh[start:start + chunk]
+            (A,) = ifun.affine([q], [np.zeros_like(q)], [])
+            mid[start:start + chunk] = A.c
+            rad[start:start + chunk] = A.e
+        X = mid.reshape([2 * Dm + 1 for Dm in D] + [self.m])
+        R = rad.reshape(X.shape)
+        # inverse interpolation matrices, one variable at a time
+        for axis, (Dm, grid) in enumerate(zip(D, grids)):
+            B = 2 * Dm + 1
+            rows = []
+            for x in grid.tolist():
+                ax = flint.arb(x)
+                row = [flint.arb(1)]
+                for k in range(1, Dm + 1):
+                    s, c = (ax * k).sin_cos()
+                    row += [c, s]
+                rows.append(row)
+            Zinv = flint.arb_mat(rows).inv()  # coefficients = Zinv @ samples
+            Zm = np.empty((B, B))
+            Zr = np.empty((B, B))
+            for i in range(B):
+                for j in range(B):
+                    Zm[i, j], Zr[i, j] = _arb_to_mid_rad(Zinv[i, j])
+            Xm = np.moveaxis(X, axis, -1)
+            Xr = np.moveaxis(R, axis, -1)
+            Ym = Xm @ Zm.T
+            Yr = (Xr @ np.abs(Zm).T + (np.abs(Xm) + Xr) @ Zr.T + _gamma_f(B + 2) * (np.abs(Xm) @ np.abs(Zm).T))
+            X = np.moveaxis(Ym, -1, axis)
+            R = np.moveaxis(SAFE * Yr + TINY, -1, axis)
+        # coefficients: (m, B_1, ..., B_d)
+        mid = np.moveaxis(X, -1, 0)
+        rad = np.moveaxis(R, -1, 0)
+        mag_all = np.abs(mid) + rad
+        total = mag_all.reshape(self.m, -1).sum(axis=1)
+        tau = np.zeros(self.m)
+        K = list(D)
+        for axis in range(len(D)):
+            while K[axis] > 0:
+                k = K[axis]
+                sl = [slice(None)] * (len(D) + 1)
+                sl[axis + 1] = slice(2 * k - 1, 2 * k + 1)
+                part = (np.abs(mid[tuple(sl)]) + rad[tuple(sl)]).reshape(self.m, -1).sum(axis=1)
+                if np.all(part <= drop_rel * total.max() + 1e-300):
+                    tau = tau + SAFE * part
+                    keep = [slice(None)] * (len(D) + 1)
+                    keep[axis + 1] = slice(0, 2 * k - 1)
+                    mid, rad = mid[tuple(keep)], rad[tuple(keep)]
+                    K[axis] -= 1
+                else:
+                    break
+        self.K = K
+        self.degree = D
+        self.mid = np.ascontiguousarray(mid)
+        self.rad = np.ascontiguousarray(rad)
+        self.tau = SAFE * tau + TINY
+        d = len(K)
+        self.d = d
+        self.kvec = [np.array([0.0] + [float(k) for k in range(1, Km + 1) for _ in (0, 1)]) for Km in K]
+        mag = np.abs(self.mid) + self.rad
+        # K_beta = sum_alpha |a_alpha| prod_m k_m^beta_m for |beta| <= 3 (rounding and remainder bounds)
+        self._mag_moments = self._moments(mag, 3)
+        self._rad_moments = self._moments(self.rad, 2)
+        # float operations along one contraction path (sums, products, basis errors)
+        self._L = sum(len(k) + 3 for k in self.kvec) + 4 * d + 8
+
+    @property
+    def n_terms(self) -> int:
+        """Number of coefficients kept per output."""
+        return int(np.prod([2 * k + 1 for k in self.K]))
+
+    def _moments(self, A: np.ndarray, order: int) -> dict[tuple[int, ...], np.ndarray]:
+        """``{beta: (m,) array}`` of :math:`\\sum_\\alpha A_\\alpha \\prod_m k_{\\alpha_m}^{\\beta_m}`, :math:`|\\beta| \\le` order."""
+        out = {}
+        for beta in _multi_indices(self.d, order):
+            T = A
+            for axis in range(self.d - 1, -1, -1):
+                T = T @ (self.kvec[axis] ** beta[axis])
+            out[beta] = SAFE * T * (1.0 + _gamma_f(self._L_guess(A)))
+        return out
+
+    def _L_guess(self, A: np.ndarray) -> int:
+        return int(np.prod(A.shape[1:])) + 4
+
+    def _contract(self, centre: np.ndarray, order: int = 2) -> dict[tuple[int, ...], np.ndarray]:
+        """Float derivatives ``{beta: (N, m)}`` at the centres for :math:`|\\beta| \\le` order."""
+        N = centre.shape[0]
+        d = self.d
+        if d == 0:
+            return {(): np.broadcast_to(self.mid, (N, self.m)).copy()}
+        tables = []
+        for m in range(d):
+            phi = _trig_harmonics(centre[:, m], self.K[m])  # (N, B)
+            tables.append([phi @ _basis_derivative(self.K[m], o).T for o in range(order + 1)])
+        # the last t variables at once, all boxes and derivative orders in one matrix
+        # product (their Kronecker basis, <= 256 long); the box index stays last
+        sizes = [len(k) for k in self.kvec]
+        t, width = 1, sizes[-1]
+        while t < d and width * sizes[d - 1 - t] <= 256:
+            width *= sizes[d - 1 - t]
+            t += 1
+        first = list(range(d - t, d))
+        combos = [beta for beta in itertools.product(range(order + 1), repeat=t) if sum(beta) <= order]
+        kron = []
+        for beta in combos:
+            K = tables[first[0]][beta[0]].T  # (B, N)
+            for axis, o in zip(first[1:], beta[1:]):
+                K = (K[:, None, :] * tables[axis][o].T[None, :, :]).reshape(-1, N)
+            kron.append(K)
+        Y = self.mid.reshape(-1, width) @ np.concatenate(kron, axis=1)  # (rest, C N)
+        rest_shape = self.mid.shape[: 1 + d - t]
+        parts: dict[tuple[int, ...], np.ndarray] = {
+            beta: np.ascontiguousarray(Y[:, c * N:(c + 1) * N]).reshape(rest_shape + (N,))
+            for c, beta in enumerate(combos)
+        }
+        for axis in range(d - t - 1, -1, -1):
+            new: dict[tuple[int, ...], np.ndarray] = {}
+            for beta, X in parts.items():
+                for o in range(order + 1 - sum(beta)):
+                    phiT = tables[axis][o].T  # (B, N)
+                    new[(o,) + beta] = np.einsum("...bn,bn->...n", X, phiT)
+            parts = new
+        return {beta: X.T for beta, X in parts.items()}
+
+    def taylor_model(self, centre: np.ndarray, radius: np.ndarray) -> AffineForm:
+        """First-order Taylor model over boxes from the exact second-order expansion at the centres.
+
+        Parameters
+        ----------
+        centre, radius
+            ``(N, d)`` in the variables :attr:`dims`.
+
+        Returns
+        -------
+        AffineForm
+            :math:`f(c + \\delta) \\in c' + g^\\top\\delta \\pm e` for :math:`|\\delta_i| \\le r_i`, where
+
+            .. math::
+
+                c' = f(c) + \\tfrac14\\sum_i f_{ii} r_i^2,\\quad g = \\nabla f(c),\\quad
+                e = \\tfrac14\\sum_i |f_{ii}| r_i^2 + \\sum_{i<j} |f_{ij}| r_i r_j
+                    + \\tfrac16 \\sum_{ijl} K_{ijl} r_i r_j r_l + \\varepsilon,
+
+            :math:`K_{ijl} = \\sum_\\alpha |a_\\alpha| k_{\\alpha_i}k_{\\alpha_j}k_{\\alpha_l}` bounds the
+            third derivatives everywhere, and :math:`\\varepsilon` collects the
+            coefficient radii, the dropped frequencies and float rounding.
+        """
+        N, d, m = centre.shape[0], self.d, self.m
+        T = self._contract(centre, 2)
+        g_err = _gamma_f(self._L)
+        e = np.broadcast_to(self.tau, (N, m)).copy()
+        zero = (0,) * d
+        f0 = T[zero]
+        e += self._rad_moments[zero] + g_err * self._mag_moments[zero]
+        g = np.empty((N, m, d))
+        H = np.empty((N, m, d, d))
+        share = np.zeros((N, m, d))
+        unit = np.eye(d, dtype=int)
+        for i in range(d):
+            bi = tuple(unit[i])
+            g[:, :, i] = T[bi]
+            e_i = (self._rad_moments[bi] + g_err * self._mag_moments[bi]) * radius[:, None, i]
+            e += e_i
+            for j in range(i, d):
+                bij = tuple(unit[i] + unit[j])
+                H[:, :, i, j] = H[:, :, j, i] = T[bij]
+                err_ij = self._rad_moments[bij] + g_err * self._mag_moments[bij]
+                w = (0.5 if i == j else 1.0) * err_ij * radius[:, None, i] * radius[:, None, j]
+                e += w
+        # second-order part: diagonal terms H_ii d_i^2 / 2 in [0, H_ii r_i^2 / 2], centred
+        r2 = radius * radius
+        shift = 0.25 * np.einsum("nmii,ni->nm", H, r2)
+        c = f0 + shift
+        diag = 0.25 * np.einsum("nmii,ni->nmi", np.abs(H), r2)
+        off = np.abs(H) * radius[:, None, :, None] * radius[:, None, None, :]
+        off_i = 0.5 * (off.sum(axis=3) - np.einsum("nmii->nmi", off))
+        share += diag + off_i
+        # third-order remainder from the moments
+        r3 = np.zeros((N, m, d))
+        for beta, Kb in self._mag_moments.items():
+            if sum(beta) != 3:
+                continue
+            coef = 1.0 / math.prod(math.factorial(b) for b in beta)  # multinomial / 3!
+            prod_r = np.prod(radius ** np.array(beta), axis=1)  # (N,)
+            term = coef * Kb[None, :] * prod_r[:, None]
+            # attribute to the variables in beta, by their order
+            for i in range(d):
+                if beta[i]:
+                    r3[:, :, i] += term * (beta[i] / 3.0)
+        share += r3
+        rounding = _U * (np.abs(c) + np.abs(f0)) + _gamma_f(d + 3) * diag.sum(axis=2)
+        e = e + share.sum(axis=2) + rounding
+        return AffineForm(c, g, SAFE * SAFE * e + TINY, share)
+
+    def values(self, q: np.ndarray) -> np.ndarray:
+        """Float values at configurations ``(N, d)`` (for checks)."""
+        return self._contract(q, 0)[(0,) * self.d]
+
+
+def _gamma_f(k: int) -> float:
+    return k * _U / (1.0 - k * _U)
+
+
+def _multi_indices(d: int, order: int) -> list[tuple[int, ...]]:
+    return [beta for beta in itertools.product(range(order + 1), repeat=d) if sum(beta) <= order]

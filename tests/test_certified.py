@@ -1,0 +1,256 @@
+"""Certified enclosures of the dynamics bounds (feasibility.certified).
+
+References: the closed-form R2 dynamics of Cao, Cao & Song (2022) as written
+in ``r2-cao-model.md`` (extremes found in mpmath at 200 bits), mpmath
+eigenvalues, and dense seeded sampling of the three 7- and 6-joint arms.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+
+import mpmath
+import numpy as np
+import pytest
+from support import load_dynamics
+
+from feasibility.bounds import coriolis_slices
+from feasibility.certified import (
+    CertifiedBound,
+    certify_bounds,
+    eig_bounds,
+    extreme_eig_perturbed,
+    format_certified,
+)
+from feasibility.errors import InputError
+
+mpmath.mp.prec = 200
+
+# R2 parameters (r2-cao-model.md)
+M1, M2, L1, L2, I1, I2, G = 2.0, 0.85, 0.35, 0.31, 0.061125, 0.02042, 9.8
+
+
+def _golden(f, a: mpmath.mpf, b: mpmath.mpf, maximise: bool, grid: int = 2000, iters: int = 200) -> mpmath.mpf:
+    """Extreme of a smooth function on [a, b]: grid bracket, then golden-section search, in mpmath."""
+    sgn = 1 if maximise else -1
+    xs = [a + (b - a) * k / grid for k in range(grid + 1)]
+    k = max(range(grid + 1), key=lambda i: sgn * f(xs[i]))
+    lo, hi = xs[max(k - 1, 0)], xs[min(k + 1, grid)]
+    phi = (mpmath.sqrt(5) - 1) / 2
+    for _ in range(iters):
+        x1, x2 = hi - phi * (hi - lo), lo + phi * (hi - lo)
+        if sgn * f(x1) >= sgn * f(x2):
+            hi = x2
+        else:
+            lo = x1
+    return max(sgn * f(x) for x in (lo, hi, xs[k])) * sgn
+
+
+def _r2_eigs(kappa: mpmath.mpf) -> tuple[mpmath.mpf, mpmath.mpf]:
+    """Eigenvalues of the Cao R2 mass matrix as functions of kappa = cos q2 (closed form)."""
+    a = M1 * L1**2 + M2 * (L1**2 + L2**2) + I1 + I2
+    b = M2 * L1 * L2
+    c = M2 * L2**2 + I2
+    m11, m12, m22 = mpmath.mpf(a) + 2 * b * kappa, mpmath.mpf(c) + b * kappa, mpmath.mpf(c)
+    disc = mpmath.sqrt((m11 - m22) ** 2 + 4 * m12**2)
+    return (m11 + m22 - disc) / 2, (m11 + m22 + disc) / 2
+
+
+_REFS: dict[tuple[float, float], dict[str, float]] = {}
+
+
+def _r2_references(box) -> dict[str, float]:
+    key = (float(box.theta_min[1]), float(box.theta_max[1]))
+    if key not in _REFS:
+        _REFS[key] = _r2_references_uncached(box)
+    return _REFS[key]
+
+
+def _r2_references_uncached(box) -> dict[str, float]:
+    lo2, hi2 = mpmath.mpf(box.theta_min[1]), mpmath.mpf(box.theta_max[1])
+    assert lo2 < 0 < hi2 and -lo2 < mpmath.pi and hi2 < mpmath.pi
+
+    def lam_max(q2):
+        return _r2_eigs(mpmath.cos(q2))[1]
+
+    def lam_min(q2):
+        return _r2_eigs(mpmath.cos(q2))[0]
+
+    M_max = _golden(lam_max, lo2, hi2, True)
+    M_min = _golden(lam_min, lo2, hi2, False)
+    # C = h [[-v2, -(v1+v2)], [v1, 0]], h = m2 l1 l2 sin q2: |h| peaks at q2 = pi/2 (inside the box)
+    assert hi2 > mpmath.pi / 2
+
+    def knorm(theta):
+        v1, v2 = mpmath.cos(theta), mpmath.sin(theta)
+        fro2 = v2**2 + (v1 + v2) ** 2 + v1**2
+        det = v1 * (v1 + v2)
+        return mpmath.sqrt((fro2 + mpmath.sqrt(fro2**2 - 4 * det**2)) / 2)
+
+    C_max = M2 * L1 * L2 * _golden(knorm, mpmath.mpf(0), mpmath.pi, True)
+    A, B = (M1 + M2) * L1 * G, M2 * L2 * G
+    G_max = mpmath.sqrt((mpmath.mpf(A) + B) ** 2 + mpmath.mpf(B) ** 2)  # at q = 0, inside the box
+    return {"M_max": float(M_max), "M_min": float(M_min), "C_max": float(C_max), "G_max": float(G_max),
+            "m_max": float(1 / M_min), "m_min": float(1 / M_max), "F_max": 0.0}
+
+
+@pytest.fixture(scope="module")
+def r2_results():
+    dyn = load_dynamics("r2")
+    box = dyn.robot.default_box()
+    start = time.perf_counter()
+    res = certify_bounds(dyn, box, budget_s=30.0, rel_gap=1e-4)
+    print(f"\nR2 certified bounds in {time.perf_counter() - start:.2f} s")
+    print(format_certified(res))
+    return box, res
+
+
+@pytest.mark.parametrize("name", ["M_max", "M_min", "m_max", "m_min", "C_max", "G_max", "F_max"])
+def test_r2_enclosure_contains_closed_form_value_and_is_narrow(r2_results, name: str) -> None:
+    # Closed forms of r2-cao-model.md; relative width of the enclosure at most 1e-3.
+    box, res = r2_results
+    ref = _r2_references(box)[name]
+    b = res[name]
+    assert b.certified and b.converged
+    lo, hi = b.enclosure
+    assert lo <= ref <= hi, (name, lo, ref, hi)
+    assert hi - lo <= 1e-3 * max(abs(ref), 1e-300) or ref == hi == lo == 0.0
+
+
+def test_r2_attained_ends_are_values_at_witness_configurations(r2_results) -> None:
+    # The attained end must not exceed the value at the reported configuration (closed form).
+    box, res = r2_results
+    kappa = mpmath.cos(mpmath.mpf(res["M_max"].witness_q[1]))
+    assert res["M_max"].enclosure[0] <= float(_r2_eigs(kappa)[1])
+    kappa = mpmath.cos(mpmath.mpf(res["M_min"].witness_q[1]))
+    assert res["M_min"].enclosure[1] >= float(_r2_eigs(kappa)[0])
+
+
+# ------------------------------------------------------------------ rigorous eigenvalues
+def test_eig_bounds_contain_mpmath_eigenvalues() -> None:
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(30, 6, 6))
+    A = A + np.swapaxes(A, 1, 2)
+    A[:5] *= 1e-8  # tiny and
+    A[5:10] += 1e3 * np.eye(6)  # shifted spectra
+    lmin, lmax, eps, _ = eig_bounds(A)
+    for k in range(A.shape[0]):
+        ev = mpmath.eigsy(mpmath.matrix(A[k].tolist()), eigvals_only=True)
+        ev = sorted(ev[i] for i in range(6))
+        assert abs(ev[0] - mpmath.mpf(lmin[k])) <= eps[k]
+        assert abs(ev[-1] - mpmath.mpf(lmax[k])) <= eps[k]
+        assert eps[k] < 1e-12 * max(1.0, abs(float(ev[-1])), abs(float(ev[0])))
+
+
+@pytest.mark.parametrize("largest", [True, False])
+def test_perturbed_extreme_eigenvalue_bound_holds_for_sampled_perturbations(largest: bool) -> None:
+    # Every |P| <= E keeps lambda_max(A + P) below the bound (lambda_min above); numpy eigenvalues
+    # of A + P with a 1e-12 margin serve as the reference (their error is ~1e-15 here).
+    rng = np.random.default_rng(11)
+    n = 5
+    A = rng.normal(size=(40, n, n))
+    A = A + np.swapaxes(A, 1, 2) + np.diag(np.arange(n) * 3.0)
+    E = np.abs(rng.normal(size=(40, n, n))) * 10.0 ** rng.integers(-6, 0, (40, 1, 1))
+    E = np.maximum(E, np.swapaxes(E, 1, 2))
+    _, _, eps, X, lam, fn = eig_bounds(A, full=True)
+    bound = extreme_eig_perturbed(lam, X, eps, fn, E, largest)
+    for _ in range(200):
+        P = rng.uniform(-1, 1, E.shape) * E
+        P = np.triu(P) + np.swapaxes(np.triu(P, 1), 1, 2)
+        ev = np.linalg.eigvalsh(A + P)
+        val = ev[:, -1] if largest else -ev[:, 0]
+        assert np.all(val <= bound + 1e-12)
+
+
+def test_perturbed_bound_is_sharp_for_perturbation_away_from_extreme_eigenvector() -> None:
+    # A = diag(1e-4, 1, 2, 3), P couples only the three large directions: Weyl would lose
+    # ||E||_2 = 0.3 on lambda_min; the eigenvector-aware bound loses (almost) nothing.
+    A = np.diag([1e-4, 1.0, 2.0, 3.0])[None]
+    E = np.zeros((1, 4, 4))
+    E[0, 1:, 1:] = 0.1
+    _, _, eps, X, lam, fn = eig_bounds(A, full=True)
+    lower = -extreme_eig_perturbed(lam, X, eps, fn, E, largest=False)[0]
+    assert 1e-4 - 1e-9 <= lower <= 1e-4 + 1e-12
+
+
+# ------------------------------------------------------------------ soundness on real arms
+N_SAMPLES = 100_000
+
+
+def _sample_values(dyn, box, rng) -> dict[str, np.ndarray]:
+    n = dyn.n
+    Q = rng.uniform(box.theta_min, box.theta_max, (N_SAMPLES, n))
+    V = rng.normal(size=(N_SAMPLES, n))
+    V /= np.linalg.norm(V, axis=1, keepdims=True)
+    Ms = np.array(dyn.M.map(N_SAMPLES)(Q.T)).reshape(n, N_SAMPLES, n).transpose(1, 0, 2)
+    lam = np.linalg.eigvalsh(Ms)
+    Gs = np.array(dyn.G.map(N_SAMPLES)(Q.T)).T
+    Cs = np.array(dyn.C.map(N_SAMPLES)(Q.T, V.T)).reshape(n, N_SAMPLES, n).transpose(1, 0, 2)
+    Fs = np.array(dyn.F.map(N_SAMPLES)(V.T)).T
+    return {
+        "M_max": lam[:, -1], "M_min": lam[:, 0], "m_max": 1.0 / lam[:, 0], "m_min": 1.0 / lam[:, -1],
+        "G_max": np.linalg.norm(Gs, axis=1), "C_max": np.linalg.norm(Cs, ord=2, axis=(1, 2)),
+        "F_max": np.linalg.norm(Fs, axis=1),
+    }
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["iiwa14", "ur5e", "fr3"])
+def test_no_sampled_value_beyond_the_proven_end(robot: str) -> None:
+    # 100 000 seeded configurations (and unit velocities for C and F): none may exceed a proven
+    # supremum bound or fall below a proven infimum bound.
+    dyn = load_dynamics(robot)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        box = dyn.robot.default_box()
+        start = time.perf_counter()
+        res = certify_bounds(dyn, box, budget_s=2.0, rel_gap=1e-3)
+    print(f"\n{robot}: certified bounds in {time.perf_counter() - start:.1f} s")
+    print(format_certified(res))
+    values = _sample_values(dyn, box, np.random.default_rng(2024))
+    for name, b in res.items():
+        v = values[name]
+        lo, hi = b.enclosure
+        if b.kind == "sup":
+            assert np.all(v <= hi), (name, v.max(), hi)
+        else:
+            assert np.all(v >= lo), (name, v.min(), lo)
+        assert b.certified or math.isinf(b.proven)
+
+
+def test_short_budget_warns_and_keeps_a_rigorous_upper_end() -> None:
+    dyn = load_dynamics("iiwa14")
+    with pytest.warns(UserWarning, match="time budget"):
+        res = certify_bounds(dyn, budget_s=0.5, rel_gap=1e-6, names=("G_max",))
+    b = res["G_max"]
+    assert b.certified and not b.converged and "budget" in b.note
+    assert b.gap > 1e-6
+
+
+def test_result_dictionary_and_text() -> None:
+    dyn = load_dynamics("r2")
+    res = certify_bounds(dyn, budget_s=5.0, rel_gap=1e-3, names=("G_max", "F_max"))
+    d = res["G_max"].to_dict()
+    assert set(d) >= {"enclosure", "gap", "certified", "boxes", "time_s"}
+    assert d["enclosure"][0] <= d["enclosure"][1]
+    text = format_certified(res)
+    assert "G_max" in text and "F_max" in text
+    assert isinstance(res["F_max"], CertifiedBound)
+
+
+@pytest.mark.parametrize("kwargs", [{"budget_s": 0.0}, {"rel_gap": -1.0}])
+def test_bad_settings_are_rejected(kwargs) -> None:
+    with pytest.raises(InputError):
+        certify_bounds(load_dynamics("r2"), **kwargs)
+
+
+def test_coriolis_slices_reference_agrees_with_bound_module_slices() -> None:
+    # The certified C bound evaluates C(q, e_k); the bounds module stacks dC/dv_k: same matrices.
+    dyn = load_dynamics("iiwa14")
+    n = dyn.n
+    q = np.linspace(-1.0, 1.0, n)
+    S = np.array(coriolis_slices(dyn)(q)).reshape(n, n, n, order="F")  # (i, j, k)
+    for k in range(n):
+        np.testing.assert_allclose(S[:, :, k], np.array(dyn.C(q, np.eye(n)[k])), rtol=1e-12, atol=1e-12)

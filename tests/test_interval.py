@@ -1,0 +1,270 @@
+"""Interval arithmetic, Taylor models and trigonometric-polynomial forms (feasibility.interval).
+
+Reference values are computed independently with mpmath at 200 bits from the
+exact float ends (every float is an exact rational), so a result that is
+rounded to nearest instead of outward fails the containment checks.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import mpmath
+import numpy as np
+import pytest
+
+from feasibility import interval as iv
+from feasibility.interval import Interval, IntervalFunction, TrigPolynomial, trig_degrees
+
+mpmath.mp.prec = 200
+RNG_SEED = 20240613
+
+
+def mp(x: float) -> mpmath.mpf:
+    return mpmath.mpf(float(x))
+
+
+def _random_intervals(rng: np.random.Generator, n: int, scale: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
+    a = rng.uniform(-scale, scale, n) * 10.0 ** rng.integers(-3, 3, n)
+    w = rng.uniform(0, scale, n) * 10.0 ** rng.integers(-12, 1, n) * (rng.random(n) < 0.8)
+    return a, a + w
+
+
+def _contains(lo: np.ndarray, hi: np.ndarray, i: int, value: mpmath.mpf) -> bool:
+    return mp(lo[i]) <= value <= mp(hi[i])
+
+
+# ------------------------------------------------------------------ basic operations
+@pytest.mark.parametrize("op", ["add", "sub", "mul", "div"])
+def test_binary_operations_contain_exact_end_results_mpmath(op: str) -> None:
+    # The extrema of a +, -, *, / over a box are attained at the ends; mpmath at
+    # 200 bits gives them exactly enough to expose a missing outward rounding.
+    rng = np.random.default_rng(RNG_SEED)
+    alo, ahi = _random_intervals(rng, 400)
+    blo, bhi = _random_intervals(rng, 400)
+    if op == "div":
+        keep = (blo > 0) | (bhi < 0)
+        alo, ahi, blo, bhi = alo[keep], ahi[keep], blo[keep], bhi[keep]
+    lo, hi = getattr(iv, op)((alo, ahi), (blo, bhi))
+    f = {"add": lambda x, y: x + y, "sub": lambda x, y: x - y, "mul": lambda x, y: x * y, "div": lambda x, y: x / y}[op]
+    for i in range(alo.size):
+        for x in (alo[i], ahi[i]):
+            for y in (blo[i], bhi[i]):
+                assert _contains(lo, hi, i, f(mp(x), mp(y))), (op, alo[i], ahi[i], blo[i], bhi[i])
+
+
+def test_sum_of_inexact_floats_is_widened_around_exact_value_mpmath() -> None:
+    # 0.1 + 0.2 is not a float: the exact sum of the two binary values lies strictly
+    # inside the result, which must have two distinct ends.
+    lo, hi = iv.add(iv.from_point(np.array([0.1])), iv.from_point(np.array([0.2])))
+    exact = mp(0.1) + mp(0.2)
+    assert mp(lo[0]) < exact < mp(hi[0])
+    assert hi[0] - lo[0] <= 4 * np.spacing(0.3)
+
+
+def test_product_rounding_is_outward_mpmath() -> None:
+    rng = np.random.default_rng(RNG_SEED + 1)
+    x = rng.uniform(-1e3, 1e3, 2000)
+    y = rng.uniform(-1e3, 1e3, 2000)
+    lo, hi = iv.mul(iv.from_point(x), iv.from_point(y))
+    inexact = 0
+    for i in range(x.size):
+        exact = mp(x[i]) * mp(y[i])
+        assert mp(lo[i]) <= exact <= mp(hi[i])
+        inexact += mp(x[i] * y[i]) != exact
+    assert inexact > 1000  # the check above met real rounding, not only exact products
+
+
+def test_square_of_interval_across_zero_starts_at_zero() -> None:
+    lo, hi = iv.sqr((np.array([-2.0, 1.0, -3.0]), np.array([1.0, 2.0, -1.0])))
+    assert lo[0] == 0.0 and hi[0] >= 4.0
+    assert lo[1] <= 1.0 <= 4.0 <= hi[1]
+    assert lo[2] <= 1.0 and hi[2] >= 9.0
+
+
+def test_sqrt_contains_exact_roots_mpmath() -> None:
+    rng = np.random.default_rng(RNG_SEED + 2)
+    a = rng.uniform(0, 100, 500)
+    b = a + rng.uniform(0, 1, 500)
+    lo, hi = iv.sqrt((a, b))
+    for i in range(a.size):
+        assert _contains(lo, hi, i, mpmath.sqrt(mp(a[i])))
+        assert _contains(lo, hi, i, mpmath.sqrt(mp(b[i])))
+
+
+def test_division_by_interval_holding_zero_is_unbounded() -> None:
+    lo, hi = iv.div((np.array([1.0]), np.array([2.0])), (np.array([-1.0]), np.array([1.0])))
+    assert lo[0] == -np.inf and hi[0] == np.inf
+
+
+# ------------------------------------------------------------------ sine and cosine
+def _trig_range_mpmath(fn, a: float, b: float, samples: int = 64) -> tuple[mpmath.mpf, mpmath.mpf]:
+    """Range of sin/cos over [a, b]: ends, extrema inside (k pi/2 points) and samples, at 200 bits."""
+    pts = [mp(a), mp(b)] + [mp(a) + (mp(b) - mp(a)) * k / samples for k in range(1, samples)]
+    k0 = int(mpmath.floor(mp(a) / (mpmath.pi / 2)))
+    for k in range(k0, k0 + int((b - a) / (math.pi / 2)) + 3):
+        x = k * mpmath.pi / 2
+        if mp(a) <= x <= mp(b):
+            pts.append(x)
+    vals = [fn(x) for x in pts]
+    return min(vals), max(vals)
+
+
+@pytest.mark.parametrize("name", ["sin", "cos"])
+def test_sin_cos_contain_true_range_and_are_tight_mpmath(name: str) -> None:
+    rng = np.random.default_rng(RNG_SEED + 3)
+    centres = np.concatenate([rng.uniform(-7, 7, 150), rng.uniform(-1e5, 1e5, 30),
+                              np.array([math.pi / 2, -math.pi / 2, math.pi, 0.0, 3 * math.pi / 2])])
+    widths = np.concatenate([rng.uniform(0, 3, 180) * 10.0 ** rng.integers(-10, 1, 180), np.full(5, 1e-9)])
+    a, b = centres - widths / 2, centres + widths / 2
+    lo, hi = getattr(iv, name)((a, b))
+    fn = getattr(mpmath, name)
+    for i in range(a.size):
+        tlo, thi = _trig_range_mpmath(fn, a[i], b[i])
+        assert mp(lo[i]) <= tlo and thi <= mp(hi[i]), (name, a[i], b[i])
+        # tight: within a few ulps of the true range (sampling finds the range
+        # to within its curvature; the ends and extrema are exact)
+        assert float(tlo - mp(lo[i])) <= 1e-14 + float(widths[i]) ** 2
+        assert float(mp(hi[i]) - thi) <= 1e-14 + float(widths[i]) ** 2
+
+
+def test_sin_of_wide_interval_is_whole_range() -> None:
+    lo, hi = iv.sin((np.array([0.0]), np.array([7.0])))
+    assert lo[0] == -1.0 and hi[0] == 1.0
+
+
+def test_interval_class_operators_match_functions() -> None:
+    x = Interval(np.array([1.0, -2.0]), np.array([2.0, -1.0]))
+    y = (x * x - 1.0) / (x + 3.0)
+    lo, hi = iv.div(iv.sub(iv.mul(x.pair, x.pair), iv.from_point(1.0)), iv.add(x.pair, iv.from_point(3.0)))
+    np.testing.assert_array_equal(y.lo, lo)
+    np.testing.assert_array_equal(y.hi, hi)
+    with pytest.raises(ValueError, match="lo > hi"):
+        Interval(1.0, 0.0)
+
+
+# ------------------------------------------------------------------ casadi graphs
+def _graph():
+    x = ca.SX.sym("x", 2)
+    expr = ca.vertcat(ca.sin(x[0]) * x[1] + x[0] ** 2 / (x[1] + 3.0) - ca.sqrt(x[0] + 4.0), ca.cos(x[0] * x[1]) * 2.5)
+    return ca.Function("g", [x], [expr]), lambda a, b: (
+        mpmath.sin(a) * b + a**2 / (b + 3) - mpmath.sqrt(a + 4), mpmath.cos(a * b) * mpmath.mpf(2.5))
+
+
+def test_interval_function_encloses_graph_on_boxes_mpmath() -> None:
+    f, ref = _graph()
+    rng = np.random.default_rng(RNG_SEED + 4)
+    c = rng.uniform(-1, 1, (60, 2))
+    r = rng.uniform(0, 0.3, (60, 2))
+    ((lo, hi),) = IntervalFunction(f)((c - r, c + r))
+    for i in range(60):
+        for _ in range(20):
+            p = c[i] + r[i] * rng.uniform(-1, 1, 2)
+            vals = ref(mp(p[0]), mp(p[1]))
+            for k in range(2):
+                assert _contains(lo[i], hi[i], k, vals[k])
+
+
+def test_taylor_model_encloses_graph_on_boxes_mpmath() -> None:
+    f, ref = _graph()
+    rng = np.random.default_rng(RNG_SEED + 5)
+    c = rng.uniform(-1, 1, (60, 2))
+    r = rng.uniform(0, 0.2, (60, 2))
+    (A,) = IntervalFunction(f).affine([c], [r], [(0, 0), (0, 1)])
+    for i in range(60):
+        for _ in range(20):
+            d = r[i] * rng.uniform(-1, 1, 2)
+            p = c[i] + d
+            vals = ref(mp(p[0]), mp(p[1]))
+            for k in range(2):
+                lin = mp(A.c[i, k]) + mp(A.g[i, k, 0]) * mp(d[0]) + mp(A.g[i, k, 1]) * mp(d[1])
+                assert abs(vals[k] - lin) <= mp(A.e[i, k])
+
+
+def test_taylor_model_error_shrinks_quadratically_with_box() -> None:
+    # A first-order model's remainder is O(r^2): halving the box quarters it (to within 2.5x).
+    # Output 1 (a product under a cosine) keeps its linear part; output 0 holds a division
+    # and a square root, which pass through plain intervals and keep an O(r) error.
+    f, _ = _graph()
+    c = np.array([[0.3, 0.4]])
+    errs = []
+    for r in (1e-2, 5e-3, 2.5e-3):
+        (A,) = IntervalFunction(f).affine([c], [np.full((1, 2), r)], [(0, 0), (0, 1)])
+        errs.append(A.e[0, 1])
+    assert errs[0] / errs[1] > 2.5 and errs[1] / errs[2] > 2.5
+
+
+def test_jet_gradient_encloses_finite_differences() -> None:
+    f, _ = _graph()
+    c = np.array([[0.2, 0.7]])
+    r = np.full((1, 2), 0.05)
+    _, ((glo, ghi),) = IntervalFunction(f).jet([(c - r, c + r)], [(0, 0), (0, 1)])
+    h = 1e-6
+    for p in (c[0], c[0] + 0.04, c[0] - np.array([0.03, -0.02])):
+        for j in range(2):
+            e = np.zeros(2)
+            e[j] = h
+            fd = (np.array(f(p + e)).ravel() - np.array(f(p - e)).ravel()) / (2 * h)
+            assert np.all(glo[0, :, j] - 1e-6 <= fd) and np.all(fd <= ghi[0, :, j] + 1e-6)
+
+
+def test_unsupported_operation_is_named() -> None:
+    x = ca.SX.sym("x")
+    with pytest.raises(iv.UnsupportedOperation, match="OP_TANH"):
+        IntervalFunction(ca.Function("t", [x], [ca.tanh(x)]))
+
+
+# ------------------------------------------------------------------ trigonometric polynomials
+def _trig_function():
+    q = ca.SX.sym("q", 3)
+    s0, c0, s1, c1 = ca.sin(q[0]), ca.cos(q[0]), ca.sin(q[1]), ca.cos(q[1])
+    # 1.5 + 2 cos q0 - 0.5 sin(2 q1) cos q0 + 0.25 cos^2 q1, written with products
+    expr = ca.vertcat(1.5 + 2 * c0 - 0.5 * (2 * s1 * c1) * c0 + 0.25 * c1 * c1, s0 * s1 - 3.0)
+    return ca.Function("p", [q], [expr])
+
+
+def test_trig_degrees_count_structural_degree() -> None:
+    deg = trig_degrees(_trig_function())
+    np.testing.assert_array_equal(deg, [[1, 2, 0], [1, 1, 0]])
+    x = ca.SX.sym("x", 2)
+    assert trig_degrees(ca.Function("h", [x], [x[0] * ca.sin(x[1])])) is None  # x0 outside a sine
+
+
+def test_trig_polynomial_recovers_known_coefficients() -> None:
+    # Closed form: 1.5 + 2 cos q0 - 0.5 sin(2q1) cos q0 + 0.125 + 0.125 cos(2 q1)
+    tp = TrigPolynomial(_trig_function(), dims=[0, 1])
+    a, r = tp.mid[0], tp.rad[0]
+    expected = np.zeros_like(a)
+    expected[0, 0] = 1.625
+    expected[1, 0] = 2.0  # cos q0
+    expected[0, 3] = 0.125  # cos 2 q1
+    expected[1, 4] = -0.5  # cos q0 sin 2q1
+    assert np.all(np.abs(a - expected) <= r + 1e-300)
+    assert r.max() < 1e-13
+
+
+def test_trig_taylor_model_encloses_values_mpmath() -> None:
+    tp = TrigPolynomial(_trig_function(), dims=[0, 1])
+    rng = np.random.default_rng(RNG_SEED + 6)
+    c = rng.uniform(-3, 3, (40, 2))
+    rad = rng.uniform(0, 0.5, (40, 2))
+    A = tp.taylor_model(c, rad)
+
+    def ref(q0, q1):
+        return (mpmath.mpf(1.5) + 2 * mpmath.cos(q0) - mpmath.mpf(0.5) * mpmath.sin(2 * q1) * mpmath.cos(q0)
+                + mpmath.cos(q1) ** 2 / 4, mpmath.sin(q0) * mpmath.sin(q1) - 3)
+
+    for i in range(40):
+        for _ in range(15):
+            d = rad[i] * rng.uniform(-1, 1, 2)
+            vals = ref(mp(c[i, 0] + d[0]), mp(c[i, 1] + d[1]))
+            for k in range(2):
+                lin = mp(A.c[i, k]) + mp(A.g[i, k, 0]) * mp(d[0]) + mp(A.g[i, k, 1]) * mp(d[1])
+                assert abs(vals[k] - lin) <= mp(A.e[i, k])
+
+
+def test_trig_polynomial_rejects_non_trigonometric_function() -> None:
+    x = ca.SX.sym("x", 2)
+    with pytest.raises(ValueError, match="not a trigonometric polynomial"):
+        TrigPolynomial(ca.Function("h", [x], [x[0] ** 2]))
