@@ -57,12 +57,17 @@ class TPoint:
         Largest :math:`\\|q(t_0) - q^*\\|` with :math:`\\dot q(t_0) = 0`, or ``None``.
     error
         The failed condition's message (what would make it feasible), or ``None``.
+    sound
+        The same quantities under the toolkit's sound reading (the TBG reference's speed
+        kept inside the velocity box, :meth:`feasibility.viable_set.ViableSet.build` with
+        ``reference_speed=True``): ``radius_deg``, ``u_min_Nm``, ``d_bar_Nm``, ``limited_by``.
     """
 
     T_s: float
     theorem1: conditions.Theorem1Result | None
     radius: conditions.RadiusResult | None
     error: str | None = None
+    sound: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary."""
@@ -73,6 +78,7 @@ class TPoint:
                        rhs_rad_s2=t.rhs, e_dd_max=t.e_dd_max, u_min_Nm=t.u_min, d_bar_Nm=t.d_bar)
         if self.radius is not None:
             out.update(radius_deg=math.degrees(self.radius.radius_rad), radius_limited_by=self.radius.limited_by)
+        out["sound_reading"] = self.sound
         return out
 
 
@@ -168,7 +174,7 @@ class FeasibilityReport:
             "gains": self.gains,
             "theorem2": None if self.ultimate is None else _dataclass_dict(self.ultimate),
             "theorem1": [p.to_dict() for p in self.points],
-            "table2": [row.to_dict() for row in self.rows],
+            "table2": [dict(row.to_dict(), sound_reading=p.sound) for row, p in zip(self.rows, self.points)],
             "sweep": self.sweep,
             "inconsistencies": list(self.inconsistencies),
             "timings_s": self.timings,
@@ -246,22 +252,33 @@ def _theorem1_at(system: conditions.SystemBounds, box: ConstraintBox, T: float, 
     try:
         t1 = conditions.theorem1(system, box, T, sigma=sigma, qdot0_zero=True)
         radius = conditions.largest_offset(system, box, T, sigma=sigma)
-        return TPoint(T, t1, radius)
     except InfeasibleError as exc:
         return TPoint(T, None, None, str(exc))
+    from .viable_set import ViableSet
+
+    vs = ViableSet.build(system, box, T, sigma=sigma, reference_speed=True)
+    r = vs.radius()
+    u_min = vs.eta + system.M_max * vs.e_dd_max(qdot0_zero=True)
+    sound = {"radius_deg": math.degrees(r.radius_rad), "limited_by": r.limited_by, "u_min_Nm": u_min,
+             "d_bar_Nm": vs.u_star - u_min,
+             "how": "S of eq. ptcuel_analytical_viable_set plus (k2/T)|q_i - q*_i| + |qdot_i| <= nu_i; "
+                    "u_min = eta + M_max max(e_dd) over that set at rest; d_bar = u* - u_min"}
+    return TPoint(T, t1, radius, sound=sound)
 
 
 def _sweep(system: conditions.SystemBounds, box: ConstraintBox, T_values: Sequence[float], sigma: str,
            n: int = 41) -> dict[str, list[float | None]]:
     T_lo, T_hi = 0.5 * min(T_values), 1.5 * max(T_values)
     grid = np.linspace(T_lo, T_hi, n)
-    radius, u_min, d_bar = [], [], []
+    radius, u_min, d_bar, sound = [], [], [], []
     for T in grid:
         p = _theorem1_at(system, box, float(T), sigma)
         radius.append(None if p.radius is None else math.degrees(p.radius.radius_rad))
+        sound.append(None if p.sound is None else p.sound["radius_deg"])
         u_min.append(None if p.theorem1 is None else p.theorem1.u_min)
         d_bar.append(None if p.theorem1 is None else p.theorem1.d_bar)
-    return {"T_s": [float(t) for t in grid], "radius_deg": radius, "u_min_Nm": u_min, "d_bar_Nm": d_bar}
+    return {"T_s": [float(t) for t in grid], "radius_deg": radius, "u_min_Nm": u_min, "d_bar_Nm": d_bar,
+            "radius_sound_deg": sound}
 
 
 def build_report(
@@ -475,6 +492,22 @@ def _sections(report: FeasibilityReport) -> list[tuple[str, list[str]]]:
                 why.setdefault(detail["note"], []).append(f"{key} at T = {row.T_s:g} s")
     if why:
         note += ["Why (from the audit):"] + [f"- {', '.join(where)}: {text}" for text, where in why.items()]
+    sound_rows = []
+    for p, row in zip(report.points, report.rows):
+        if p.sound is None:
+            continue
+        ref = row.paper
+        sound_rows.append([f"{p.T_s:g}", _fmt(p.sound["radius_deg"], 2), p.sound["limited_by"],
+                           _fmt(p.sound["u_min_Nm"], 2), _fmt(p.sound["d_bar_Nm"], 2),
+                           "—" if ref is None else f"{ref.radius_deg.text} / {ref.u_min_Nm.text} / {ref.d_bar_Nm.text}"])
+    if sound_rows:
+        note += [
+            "Nearest sound reading. The printed set does not keep the TBG reference's speed (k2/T)|e0| + |ė0| "
+            "inside the velocity box, so from much of it the controller cannot keep the velocity constraint "
+            "(the verification runs show this). Adding that row joint by joint gives (not a reading of the "
+            "paper's text, and not fitted to its numbers):",
+            "TABLE", _markdown_table(["T [s]", "radius [deg]", "limited by", "u_min [N m]", "d̄ [N m]",
+                                      "paper radius / u_min / d̄"], sound_rows)]
     secs.append(("Table II", note))
     if report.certified is not None:
         c = report.certified
@@ -596,7 +629,9 @@ def write_outputs(report: FeasibilityReport, out_dir: Path, progress: Callable[[
     dbar = np.array([np.nan if x is None else x for x in sw["d_bar_Nm"]])
     paper_rows = [row for row in report.rows if row.paper is not None]
     pT = [row.T_s for row in paper_rows]
+    sound = np.array([np.nan if x is None else x for x in sw["radius_sound_deg"]])
     fig = plotting.plot_radius_vs_T(T, rad, label="toolkit (formula as printed, box cap)", paper_T_s=pT,
+                                    extra={"toolkit, reference speed within ν (sound reading)": (T, sound)},
                                     paper_radius_deg=[row.paper.radius_deg.value for row in paper_rows],
                                     title=f"{report.robot.name}: viable radius, q̇(t0) = 0")
     written.append(plotting.save(fig, out_dir / "radius_vs_T.png"))

@@ -87,6 +87,7 @@ INEQUALITIES = (
     "C4 upper (beta_bar >= 0)",
     "C4 lower (beta_under >= 0)",
     "norm inequality (eq. ptcuel_analytical_viable_set)",
+    "reference speed (k2/T |q - q*| + |qdot| <= nu)",
 )
 
 
@@ -236,6 +237,9 @@ class ViableSet:
         ``"t0"`` (default) or ``"qdot"`` (see the module docstring).
     velocity_box
         Whether the velocity box is part of the set.
+    reference_speed
+        Whether the set also keeps the TBG reference's speed inside the velocity
+        box (a reading the paper does not print; see :meth:`build`).
     empty_reason
         ``None`` if the set is nonempty, else why it is empty.
     """
@@ -252,6 +256,7 @@ class ViableSet:
     constants: TBGConstants
     c4_reading: str = "t0"
     velocity_box: bool = True
+    reference_speed: bool = False
     empty_reason: str | None = None
     _A: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
     _b: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
@@ -271,6 +276,7 @@ class ViableSet:
         u_star_Nm: float | None = None,
         c4_reading: Literal["t0", "qdot"] = "t0",
         velocity_box: bool = True,
+        reference_speed: bool = False,
         lemma: Lemma1Result | None = None,
         allow_empty: bool = False,
     ) -> "ViableSet":
@@ -294,6 +300,21 @@ class ViableSet:
             ``"t0"`` or ``"qdot"``.
         velocity_box
             Include the velocity box.
+        reference_speed
+            Also require the error reference of eq. ``ptcuel_error_refs`` to respect
+            the velocity box, joint by joint:
+
+            .. math::
+
+                \\frac{k_2}{T}\\lvert q_i - q^*_i\\rvert + \\lvert\\dot q_i\\rvert
+                \\le \\min(\\nu^+_{q,i}, -\\nu^-_{q,i}),
+
+            since :math:`\\dot e^d_i = \\dot h_1 e_{0,i} + \\dot h_2\\dot e_{0,i}` with
+            :math:`\\sup\\lvert\\dot h_1\\rvert = k_2/T` and :math:`\\sup\\lvert\\dot h_2\\rvert = 1`.
+            The controller makes :math:`\\dot q` follow :math:`\\dot e^d` (set-point
+            reference), so a state whose reference leaves the velocity box cannot
+            keep the velocity constraint. The printed set has no such row; this
+            is the toolkit's sound reading, off by default.
         lemma
             If given, :math:`T` is checked against Lemma 1's :math:`T^*`.
         allow_empty
@@ -332,9 +353,29 @@ class ViableSet:
             raise InfeasibleError("viable set", "empty", reason,
                                   "raise u*, lower sigma or lengthen T (see sigma_range for the smallest T)")
         A, b, rows = cls._linear_rows(box, s, c4_reading, velocity_box)
+        if reference_speed:
+            A, b, rows = cls._reference_speed_rows(box, q, k.k2 / T, A, b, rows)
         return cls(bounds=bounds, box=box, T_s=T, q_star=q, sigma=s, sigma_range=sr, u_star=us, eta=e,
                    rhs=(us - e) / bounds.M_max, constants=k, c4_reading=c4_reading, velocity_box=velocity_box,
-                   empty_reason=reason, _A=_ro(A), _b=_ro(b), _rows=rows)
+                   reference_speed=bool(reference_speed), empty_reason=reason, _A=_ro(A), _b=_ro(b), _rows=rows)
+
+    @staticmethod
+    def _reference_speed_rows(box: ConstraintBox, q_star: np.ndarray, a: float, A: np.ndarray, b: np.ndarray,
+                              rows: tuple[str, ...]):
+        # s1 a (q_i - q*_i) + s2 qdot_i <= nu_i for the four sign pairs <=> a |q_i - q*_i| + |qdot_i| <= nu_i
+        n = box.n
+        nu = np.minimum(box.nu_max, -box.nu_min)
+        extra_A, extra_b = [], []
+        for i in range(n):
+            for s1 in (1.0, -1.0):
+                for s2 in (1.0, -1.0):
+                    row = np.zeros(2 * n)
+                    row[i], row[n + i] = s1 * a, s2
+                    extra_A.append(row)
+                    extra_b.append(nu[i] + s1 * a * q_star[i])
+        name = INEQUALITIES[5]
+        return (np.vstack([A, np.array(extra_A)]), np.concatenate([b, np.array(extra_b)]),
+                rows + (name,) * len(extra_b))
 
     @staticmethod
     def _linear_rows(box: ConstraintBox, sigma: float, c4: str, vbox: bool):
@@ -429,6 +470,11 @@ class ViableSet:
         if self.c4_reading == "qdot":
             hi = np.minimum(hi, self.box.theta_max - vv / self.sigma)
             lo = np.maximum(lo, self.box.theta_min - vv / self.sigma)
+        if self.reference_speed:
+            nu = np.minimum(self.box.nu_max, -self.box.nu_min)
+            half = (nu - np.abs(vv)) / (self.constants.k2 / self.T_s)
+            hi = np.minimum(hi, self.q_star + half)
+            lo = np.maximum(lo, self.q_star - half)
         return lo, hi
 
     def _check_velocity(self, vv: np.ndarray) -> float:
@@ -466,8 +512,14 @@ class ViableSet:
             raise InfeasibleError("qdot", vv.tolist(), "the C4 limits at this velocity exclude q*",
                                   "use a smaller velocity (or c4_reading='t0')")
         r_plain = float(np.min(np.minimum(self.box.theta_max - self.q_star, self.q_star - self.box.theta_min)))
+        r_ref = math.inf
+        if self.reference_speed:
+            nu = np.minimum(self.box.nu_max, -self.box.nu_min)
+            r_ref = float(np.min((nu - np.abs(vv)) / (self.constants.k2 / self.T_s)))
         if r_norm <= r_box:
             limited = "norm inequality"
+        elif r_ref <= r_box + 1e-15:
+            limited = "reference speed"
         else:
             limited = "C4" if r_box < r_plain - 1e-15 else "position box"
         return RadiusResult(T_s=self.T_s, qdot0_norm=float(np.linalg.norm(vv)), radius_rad=min(r_norm, r_box),
@@ -495,6 +547,12 @@ class ViableSet:
         far = float(np.linalg.norm(np.maximum(hi - self.q_star, self.q_star - lo)))
         return min(r_norm, far)
 
+    def _position_extent(self) -> float:
+        """:math:`\\lVert\\max(h - q^*, q^* - l)\\rVert_2` of the position interval at rest (the widest slice)."""
+        lo, hi = self._slice_interval(np.zeros(self.n)) if self.reference_speed else (self.box.theta_min,
+                                                                                    self.box.theta_max)
+        return float(np.linalg.norm(np.maximum(hi - self.q_star, self.q_star - lo)))
+
     def max_distance(self) -> float:
         """:math:`\\sup_{x\\in\\mathcal S}\\lVert x - x_r\\rVert_2`, :math:`x_r = (q^*, 0)` (mixed rad, rad/s).
 
@@ -503,11 +561,12 @@ class ViableSet:
         :math:`\\rho_v = \\lVert\\dot q\\rVert`; the attainable :math:`(\\rho_q, \\rho_v)`
         fill the polygon :math:`[0, D_q]\\times[0, D_v] \\cap \\{a_q\\rho_q + a_v\\rho_v \\le c\\}`
         and the maximum of :math:`\\rho_q^2 + \\rho_v^2` is at one of its vertices
-        (exact). For ``"qdot"`` the same number is an upper bound. Use it with
+        (exact). For ``"qdot"``, and with ``reference_speed``, the same number is
+        an upper bound. Use it with
         :func:`feasibility.conditions.lemma1` (``distance=max(0, d - epsilon)``).
         """
         self._require_nonempty()
-        Dq = float(np.linalg.norm(np.maximum(self.box.theta_max - self.q_star, self.q_star - self.box.theta_min)))
+        Dq = self._position_extent()
         Dv = float(np.linalg.norm(np.maximum(self.box.nu_max, -self.box.nu_min))) if self.velocity_box else math.inf
         c, aq, av = self.rhs, self.a_q, self.a_v
         verts = [(min(Dq, c / aq), 0.0), (0.0, min(Dv, c / av))]
@@ -521,7 +580,8 @@ class ViableSet:
         """:math:`\\max(\\bar e_{dd})` over the set (eq. ``ptcuel_edd_max``) [rad/s^2].
 
         :math:`\\min(c,\\ a_q D_q + a_v D_v)` by the same argument as
-        :meth:`max_distance` (exact for ``"t0"``, an upper bound for ``"qdot"``).
+        :meth:`max_distance` (exact for ``"t0"``, an upper bound for ``"qdot"``; with
+        ``reference_speed`` exact at rest and an upper bound otherwise).
 
         Parameters
         ----------
@@ -529,7 +589,7 @@ class ViableSet:
             Restrict to initial states at rest (:math:`\\dot q(t_0) = 0`).
         """
         self._require_nonempty()
-        Dq = float(np.linalg.norm(np.maximum(self.box.theta_max - self.q_star, self.q_star - self.box.theta_min)))
+        Dq = self._position_extent()
         Dv = 0.0 if qdot0_zero else float(np.linalg.norm(np.maximum(self.box.nu_max, -self.box.nu_min)))
         return min(self.rhs, self.a_q * Dq + self.a_v * Dv)
 

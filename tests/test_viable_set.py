@@ -229,4 +229,24 @@ def test_speed_outside_the_set():
 
 def test_inequality_names_are_the_documented_ones():
     S = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7)
+    assert set(S.contains([0.0, 0.0]).margins) == set(INEQUALITIES) - {INEQUALITIES[5]}
+    S = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7, reference_speed=True)
     assert set(S.contains([0.0, 0.0]).margins) == set(INEQUALITIES)
+
+
+def test_reference_speed_reading_closed_form():
+    # (k2/T)|q_i| + |qdot_i| <= nu_i with k2 = 15/8 (sup |dh1/dt| T), nu = pi/3: at rest the
+    # slice is |q_i| <= nu T / k2 = (pi/3)(1.7)(8/15) = 0.949459 rad (54.4 deg) for R2 at T = 1.7 s.
+    S = ViableSet.build(R2_BOUNDS, R2_BOX, 1.7, reference_speed=True)
+    r = S.radius()
+    assert r.radius_rad == pytest.approx(math.pi / 3 * 1.7 * 8 / 15, rel=1e-12)
+    assert r.limited_by == "reference speed"
+    # at a velocity the slice shrinks joint by joint: (k2/T)|q_i| <= nu_i - |qdot_i|
+    v = np.array([0.3, -0.1])
+    assert S.radius(v).radius_rad == pytest.approx((math.pi / 3 - 0.3) * 1.7 * 8 / 15, rel=1e-12)
+    outside = S.contains([0.96, 0.0])
+    assert not outside.inside and outside.failed == (INEQUALITIES[5],)
+    pts = S.boundary_points(50, seed=3)
+    speed = 15 / 8 / 1.7 * np.abs(pts.q) + np.abs(pts.qdot)
+    assert np.all(speed <= math.pi / 3 * (1 + 1e-8))
+    assert np.any(np.isclose(speed.max(axis=1), math.pi / 3, rtol=1e-6))
