@@ -517,8 +517,10 @@ def _sections(report: FeasibilityReport) -> list[tuple[str, list[str]]]:
                          f"certified {d['certified']}")
         for p in c["theorem1"]:
             if p.get("feasible"):
-                lines.append(f"T = {p['T_s']:g} s from certified upper ends: radius {p.get('radius_deg', float('nan')):.2f} deg, "
-                             f"u_min {p['u_min_Nm']:.2f} N m, d̄ {p['d_bar_Nm']:.2f} N m")
+                snd = p.get("sound_reading") or {}
+                lines.append(f"T = {p['T_s']:g} s from certified upper ends: radius {p['radius_deg']:.2f} deg, "
+                             f"u_min {p['u_min_Nm']:.2f} N m, d̄ {p['d_bar_Nm']:.2f} N m; sound reading: radius "
+                             f"{snd.get('radius_deg', 0.0):.2f} deg, u_min {snd.get('u_min_Nm', 0.0):.2f} N m")
             else:
                 lines.append(f"T = {p['T_s']:g} s from certified upper ends: infeasible: {p['error']}")
         secs.append(("Certified mode", lines))

@@ -93,3 +93,20 @@ def test_cli_user_urdf_sweep(tmp_path: Path) -> None:
     assert all(row["paper"] in (None, {}) or all(v is None for v in row["paper"].values()) for row in data["table2"])
     Ts = [row["T_s"] for row in data["table2"]]
     assert Ts == sorted(Ts)
+
+
+def test_certified_mode_r2() -> None:
+    # R2 enclosures are tight (issue target: relative width <= 1e-3), so the certified
+    # quantities sit within a fraction of a newton-metre of the ordinary ones.
+    rep = build_report(Robot.from_name("r2"), bound_settings=FAST, certified=True, budget_s=5.0)
+    cert = rep.certified
+    assert cert is not None and cert["all_certified"]
+    for name, b in cert["bounds"].items():
+        lo, hi = b["enclosure"]
+        assert lo <= getattr(rep.bounds, name).value * (1 + 1e-12) and getattr(rep.bounds, name).value <= hi * (1 + 1e-12)
+    for ordinary, certified in zip(rep.points, cert["theorem1"]):
+        assert certified["feasible"]
+        # larger M_max, C_max, G_max shrink the margin: u_min grows, d_bar shrinks
+        assert certified["u_min_Nm"] >= ordinary.theorem1.u_min - 1e-9
+        assert certified["d_bar_Nm"] <= ordinary.theorem1.d_bar + 1e-9
+    assert "Certified mode" in render(rep, "text")
