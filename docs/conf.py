@@ -77,7 +77,7 @@ autosummary_imported_members = False
 autosummary_ignore_module_all = False  # the summary tables list what automodule documents: __all__
 autodoc_member_order = "bysource"
 autodoc_typehints = "signature"
-autodoc_preserve_defaults = True
+autodoc_preserve_defaults = False
 autodoc_inherit_docstrings = True
 
 numpydoc_show_class_members = False

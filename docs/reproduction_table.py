@@ -1,7 +1,7 @@
 """Write the reproduction table of the documentation from the committed reports.
 
 ``docs/conf.py`` calls :func:`write` at the start of every build; it reads the
-JSON reports under ``reports/`` (``reports/*.json`` and ``reports/*/*.json``)
+JSON reports under ``reports/`` (every ``*.json`` below it)
 and writes an reStructuredText fragment that ``docs/reproduction.rst``
 includes. It never fails on missing or unexpected files: without reports the
 fragment says they are not generated yet; a report without comparison
@@ -10,7 +10,10 @@ records is listed by name.
 A report written by ``python -m feasibility.report --format json`` (or the
 ``report.json`` of ``--out DIR``) contributes one record per printed Table II
 number from its ``table2`` rows (value under the primary reading, verdict,
-note) and its list of ``inconsistencies``. Any other report contributes
+note) and its list of ``inconsistencies``; a scenario report of
+``feasibility.verify --scenario`` one record per printed metric; a
+viable-set verification (``result.json`` of ``feasibility.verify --robot``)
+one record with its pass counts. Any other report contributes
 comparison records from a list under one of the keys
 ``comparisons``, ``paper_comparison`` or ``reproduction`` (at top level or
 inside ``paper``), each a mapping with some of
@@ -104,16 +107,85 @@ def _table2_records(data: dict[str, Any]) -> list[dict[str, str]]:
             continue
         for key, label, unit in _TABLE2_QUANTITIES:
             details = (row.get("details") or {}).get(key) or {}
+            verdict = _fmt((row.get("verdict") or {}).get(key))
+            status, _, rest = verdict.partition(" (")
+            notes = []
+            if rest:
+                notes.append(rest.rstrip(")"))
+            elif details.get("reading"):
+                notes.append(f"under {details['reading']}")
+            if details.get("note"):
+                notes.append(str(details["note"]))
             rows.append({
                 "quantity": label,
                 "where": f"Table II, {robot}, T = {_fmt(row.get('T_s'))} s",
                 "paper": _fmt(row["paper"].get(key)),
-                "toolkit": _fmt(row.get(key)),
+                "toolkit": _short(row.get(key), 4),
                 "unit": unit,
-                "status": _fmt((row.get("verdict") or {}).get(key)),
-                "note": _fmt(details.get("note")),
+                "status": status,
+                "note": "; ".join(notes).replace(",", ", ").replace(",  ", ", "),
             })
     return rows
+
+
+def _short(values: Any, digits: int = 3) -> str:
+    """A number or list of numbers to ``digits`` significant digits."""
+    if isinstance(values, (list, tuple)):
+        return "[" + ", ".join(_short(v, digits) for v in values) + "]"
+    if isinstance(values, (int, float)) and not isinstance(values, bool):
+        return f"{values:.{digits}g}"
+    return _fmt(values)
+
+
+def _scenario_records(data: dict[str, Any]) -> list[dict[str, str]]:
+    """Records from a scenario report of ``feasibility.verify --scenario`` (one per printed metric)."""
+    paper = data.get("paper") if isinstance(data.get("paper"), dict) else {}
+    where = str(data.get("section") or paper.get("table") or data.get("scenario", ""))
+    note = ""  # the scenario's reasons apply to every row; render() lists them once below the table
+    rows = []
+    for metric, comp in (data.get("comparison") or {}).items():
+        if not isinstance(comp, dict):
+            continue
+        match = comp.get("match") or []
+        scale = comp.get("scale")
+        unit = metric.rsplit("_", 1)[-1] if "_" in metric else ""
+        if unit == "s" and metric.endswith("deg_s"):
+            unit = "deg/s"
+        if scale not in (None, 1, 1.0):
+            power = math.log10(scale) if isinstance(scale, (int, float)) and scale > 0 else None
+            factor = f"10^{int(round(power))}" if power is not None and abs(power - round(power)) < 1e-9 else _short(scale)
+            unit = f"{factor} {unit}"
+        rows.append({
+            "quantity": metric,
+            "where": where,
+            "paper": _short(comp.get("paper_printed_units")),
+            "toolkit": _short(comp.get("ours_printed_units")),
+            "unit": unit,
+            "status": f"{data.get('verdict', '')}; {sum(bool(m) for m in match)} of {len(match)} entries within rounding",
+            "note": note,
+        })
+    printed_pct = paper.get("cartesian_pct")
+    if printed_pct is not None and data.get("cartesian_pct") is not None:
+        rows.append({"quantity": "Cartesian max error", "where": where, "paper": _short(printed_pct),
+                     "toolkit": _short(data["cartesian_pct"]), "unit": "%", "status": str(data.get("verdict", "")),
+                     "note": note})
+    return rows
+
+
+def _verification_records(data: dict[str, Any]) -> list[dict[str, str]]:
+    """One record for a viable-set verification (``feasibility.verify --robot R --T T --out DIR``)."""
+    checks = data.get("checks") or {}
+    summary = ", ".join(f"{k} {v.get('passed')}/{data.get('samples')}" for k, v in checks.items() if isinstance(v, dict))
+    ok = data.get("passed") == data.get("samples")
+    return [{
+        "quantity": "runs passing every check",
+        "where": f"Theorems 1-2: simulations from S(T; u*) of {data.get('robot')}, T = {_fmt(data.get('T_s'))} s",
+        "paper": "all (claimed)",
+        "toolkit": f"{data.get('passed')} of {data.get('samples')}",
+        "unit": "",
+        "status": "reproduced" if ok else "not reproduced",
+        "note": summary + ("; " + "; ".join(str(d) for d in data.get("diagnosis") or []) if data.get("diagnosis") else ""),
+    }]
 
 
 def records_of(data: Any) -> list[dict[str, str]] | None:
@@ -122,6 +194,10 @@ def records_of(data: Any) -> list[dict[str, str]] | None:
         return None
     if isinstance(data.get("table2"), list):
         return _table2_records(data) or None
+    if isinstance(data.get("comparison"), dict) and "scenario" in data:
+        return _scenario_records(data) or None
+    if "check_definitions" in data and "passed" in data and "samples" in data:
+        return _verification_records(data)
     found = None
     for container in (data, data.get("paper") if isinstance(data.get("paper"), dict) else {}):
         for key in _KEYS:
@@ -143,14 +219,15 @@ def records_of(data: Any) -> list[dict[str, str]] | None:
 def _report_files(reports: Path) -> list[Path]:
     if not reports.is_dir():
         return []
-    return sorted(set(reports.glob("*.json")) | set(reports.glob("*/*.json")))
+    return sorted(reports.rglob("*.json"))
 
 
 def _table(rows: list[dict[str, str]]) -> list[str]:
     lines = [
         ".. list-table::",
         "   :header-rows: 1",
-        "   :widths: 14 18 10 18 8 12 20",
+        "   :widths: 11 14 9 11 6 12 37",
+        "   :width: 100%",
         "",
         "   * - quantity",
         "     - where in the paper",
@@ -242,6 +319,30 @@ def render_paper_only(problems: list[str] | None = None) -> str:
     return "\n".join(out)
 
 
+def _scenario_table(data: dict[str, Any], rows: list[dict[str, str]]) -> list[str]:
+    """A scenario's metrics: the printed row and the toolkit's, per joint, one line per metric."""
+    where = _cell(str(data.get("section", "")).replace("/", "/ ").replace("+", "+ "))
+    lines = [f"Paper: {where}. Verdict: **{_cell(str(data.get('verdict', '')))}**.", ""]
+    lines += [
+        ".. list-table::",
+        "   :header-rows: 1",
+        "   :widths: 16 10 30 30 14",
+        "   :width: 100%",
+        "",
+        "   * - metric",
+        "     - unit",
+        "     - paper (per joint)",
+        "     - toolkit (per joint)",
+        "     - within rounding",
+    ]
+    for row in rows:
+        within = row["status"].rsplit("; ", 1)[-1].replace(" entries within rounding", "")
+        cells = [row["quantity"], row["unit"], row["paper"], row["toolkit"], within]
+        lines.append(f"   * - {_cell(cells[0])}")
+        lines += [f"     - {_cell(c)}" for c in cells[1:]]
+    return lines + [""]
+
+
 def render(reports: Path, root: Path | None = None) -> str:
     """The reStructuredText fragment for the reports under ``reports``."""
     root = root or reports.parent
@@ -260,6 +361,7 @@ def render(reports: Path, root: Path | None = None) -> str:
     without: list[str] = []
     unreadable: list[str] = []
     inconsistencies: list[str] = []
+    tally = {"table2": [0, 0, 0], "scenario": [0, 0], "verification": [0, 0]}
     for path in files:
         rel = path.relative_to(root) if path.is_relative_to(root) else path
         try:
@@ -272,11 +374,22 @@ def render(reports: Path, root: Path | None = None) -> str:
             without.append(str(rel))
             continue
         title = f"``{rel}``"
-        if isinstance(data, dict) and isinstance(data.get("robot"), str):
+        if isinstance(data, dict) and isinstance(data.get("scenario"), str):
+            title = f"Scenario {data['scenario']} (``{rel}``)"
+        elif isinstance(data, dict) and "check_definitions" in data:
+            title = f"Viable-set verification, {data.get('robot')} (``{rel}``)"
+        elif isinstance(data, dict) and isinstance(data.get("robot"), str):
             title = f"{data['robot']} (``{rel}``)"
         out += [title, "~" * len(title), ""]
+        _count(data, rows, tally)
         out += _context(data)
-        out += _table(rows)
+        if isinstance(data, dict) and "scenario" in data:
+            out += _scenario_table(data, rows)
+        else:
+            out += _table(rows)
+        if isinstance(data, dict) and "scenario" in data and data.get("reasons"):
+            out += ["Why it differs, as far as can be told:", ""]
+            out += [f"* {_cell(str(r))}" for r in data["reasons"]] + [""]
         for item in data.get("inconsistencies") or [] if isinstance(data, dict) else []:
             if isinstance(item, str) and item not in inconsistencies:
                 inconsistencies.append(item)
@@ -286,11 +399,52 @@ def render(reports: Path, root: Path | None = None) -> str:
         out += ["Reports that are not valid JSON: " + ", ".join(f"``{u}``" for u in unreadable) + ".", ""]
     if not out:
         out = ["No report under ``reports/`` carries comparison records yet.", ""]
+    else:
+        out = _summary(tally) + out
     if inconsistencies:
         title = "Inconsistencies of the paper found on the way"
         out += [title, "~" * len(title), ""]
         out += [f"* {_cell(item)}" for item in inconsistencies] + [""]
     return "\n".join(out)
+
+
+def _count(data: Any, rows: list[dict[str, str]], tally: dict[str, list[int]]) -> None:
+    """Add one report's records to the summary counts."""
+    if not isinstance(data, dict):
+        return
+    if isinstance(data.get("table2"), list):
+        for row in rows:
+            tally["table2"][0] += 1
+            if row["status"] == "reproduced":
+                tally["table2"][1] += 1
+            elif row["status"].startswith("reproduced under"):
+                tally["table2"][2] += 1
+    elif "scenario" in data:
+        for comp in (data.get("comparison") or {}).values():
+            match = comp.get("match") or [] if isinstance(comp, dict) else []
+            tally["scenario"][0] += len(match)
+            tally["scenario"][1] += sum(bool(m) for m in match)
+    elif "check_definitions" in data:
+        tally["verification"][0] += int(data.get("samples") or 0)
+        tally["verification"][1] += int(data.get("passed") or 0)
+
+
+def _summary(tally: dict[str, list[int]]) -> list[str]:
+    """Bullet list of the counts over all reports."""
+    lines = ["In short:", ""]
+    total, primary, alternative = tally["table2"]
+    if total:
+        lines.append(f"* Table II: {primary} of {total} printed numbers reproduced under the formulas as printed, "
+                     f"{alternative} more under a declared alternative reading.")
+    entries, within = tally["scenario"]
+    if entries:
+        lines.append(f"* Simulation studies (the tables of Section V): {within} of {entries} printed per-joint entries "
+                     "reproduced within their printed rounding.")
+    runs, passed = tally["verification"]
+    if runs:
+        lines.append(f"* Viable-set verification: {passed} of {runs} simulated runs from the viable sets "
+                     "passed every check of Theorem 2.")
+    return lines + [""] if len(lines) > 2 else []
 
 
 def _context(data: Any) -> list[str]:

@@ -172,6 +172,6 @@ def test_reproduction_table_from_a_report(tmp_path: Path) -> None:
     _parse_rst_strictly(text)
     assert text.count("Table II, r2, T = 1.7 s") == 3  # radius, u_min, d_bar; the T = 9 row has no paper column
     assert "T = 9" not in text
-    assert "not reproduced (nearest 120)" in text
+    assert "- not reproduced\n" in text and "- nearest 120" in text  # verdict split into status and note
     assert text.count("eq. X mixes units") == 1
     assert "broken.json" in text
