@@ -1,10 +1,12 @@
-"""From a user's URDF to a viable set of initial conditions (the worked example of the user guide).
+"""From a user's URDF to a viable set of initial conditions, checked by simulation.
 
-Loads ``docs/examples/my_arm.urdf`` with the box of ``docs/examples/my_arm.toml``,
-computes the bounds of its dynamics, applies Theorem 1 at a few prescribed
-times, and draws the slice :math:`q_1 = 0,\\ \\dot q(t_0) = 0` of the viable
-set :math:`\\mathcal S(T;u^*)` in the shoulder-elbow plane, with the largest
-ball about :math:`q^* = 0` that it contains.
+The worked example of the user guide. Loads ``docs/examples/my_arm.urdf`` with
+the box of ``docs/examples/my_arm.toml``, computes the bounds of its dynamics,
+applies Theorem 1 at a few prescribed times, draws the slice
+:math:`q_1 = 0,\\ \\dot q(t_0) = 0` of the viable set :math:`\\mathcal S(T;u^*)`
+in the shoulder-elbow plane with the largest ball about :math:`q^* = 0` that
+it contains, and finally simulates the paper's controller from states on the
+boundary (and inside) of the set and checks Theorem 2's claims run by run.
 
 Run as ``python docs/examples/worked_example.py [OUTDIR]``; the figure is
 written to ``OUTDIR/worked_example.png`` (default ``docs/_static/examples``).
@@ -30,15 +32,23 @@ from feasibility.dynamics import Dynamics  # noqa: E402
 from feasibility.errors import InfeasibleError  # noqa: E402
 from feasibility.robot import Robot  # noqa: E402
 from feasibility.viable_set import ViableSet  # noqa: E402
+from controllers import ABFController, ABFGains, FourierReference, Simulator  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-T_VALUES_S = (0.15, 0.25, 0.5)  # prescribed times [s]
 GRID = 101  # points per joint of the slice
+VERIFY_T_S = (0.5, 4.0)  # prescribed times of the closed-loop check [s]
+# Controller constants for this arm (a user's choice: the paper gives none for
+# a new robot): Kp [1/s], varrho [N m], varpi [rad/s].
+GAINS = dict(Kp=[100.0, 100.0, 100.0], varrho=5.0, varpi=2.0, gamma=1.0, alpha=0.4)
+
+
+CONFIG = tomllib.loads((HERE / "my_arm.toml").read_text())
+T_VALUES_S = tuple(CONFIG["report"]["T"])  # prescribed times [s], as python -m feasibility.report reads them
 
 
 def load_robot_and_box() -> tuple[Robot, ConstraintBox]:
     """The robot and box that ``my_arm.toml`` describes (the same layering as ``--config``)."""
-    config = tomllib.loads((HERE / "my_arm.toml").read_text())
+    config = CONFIG
     robot = Robot.from_urdf(HERE / "my_arm.urdf", gravity_m_s2=config["robot"]["gravity"])
     table = {k: v for k, v in config["box"].items() if k != "preset"}
     box = ConstraintBox.from_mapping(table, robot.n, base=robot.box(config["box"]["preset"]),
@@ -98,7 +108,34 @@ def main(out_dir: Path) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     print(f"figure: {path.name}")
+    verify(robot, box, system)
     return path
+
+
+def verify(robot: Robot, box: ConstraintBox, system: SystemBounds, boundary: int = 8, inside: int = 4) -> None:
+    """Simulate the controller from the boundary and the inside of S(T; u*) and check Theorem 2 per run."""
+    dyn = Dynamics.load(robot)
+    q_star = np.zeros(robot.n)
+    print(f"closed-loop check: {boundary} boundary + {inside} inside states per T, gains {GAINS}")
+    print(f"{'T [s]':>6s} {'runs':>5s} {'converged':>10s} {'position':>9s} {'velocity':>9s} {'barrier':>8s} "
+          f"{'worst position margin [rad]':>28s} {'worst velocity margin [rad/s]':>30s}")
+    for T in VERIFY_T_S:
+        vs = ViableSet.build(system, box, T)
+        edge, core = vs.boundary_points(boundary, seed=0), vs.sample(inside, seed=1)
+        q0 = np.vstack([edge.q, core.q])
+        v0 = np.vstack([edge.qdot, core.qdot])
+        gains = ABFGains(T_s=T, name="my-arm", source="worked example", **GAINS)
+        sim = Simulator(dyn, ABFController(gains, box, FourierReference.set_point(q_star, name="set-point")))
+        batch = sim.run_batch(q0, v0, T + 2.0, threads=2)
+        checks = {
+            "converged": batch.completed & (batch.max_norm_x <= gains.epsilon()),
+            "position": batch.min_position_margin_rad >= 0,
+            "velocity": batch.min_velocity_margin_rad_s >= 0,
+            "barrier": batch.completed,
+        }
+        counts = " ".join(f"{int(np.sum(v)):>{w}d}" for v, w in zip(checks.values(), (10, 9, 9, 8)))
+        print(f"{T:6.2f} {batch.size:5d} {counts} {float(np.min(batch.min_position_margin_rad)):28.3g} "
+              f"{float(np.min(batch.min_velocity_margin_rad_s)):30.3g}")
 
 
 if __name__ == "__main__":
