@@ -59,17 +59,17 @@ def load_robot_and_box() -> tuple[Robot, ConstraintBox]:
 def main(out_dir: Path) -> Path:
     robot, box = load_robot_and_box()
     fmt = lambda a: "[" + ", ".join(f"{x:g}" for x in a) + "]"  # noqa: E731
-    print(f"robot {robot.name}: {robot.n} joints {robot.joint_names}, damping {fmt(robot.damping)} N m s/rad")
-    print(f"box {box.name!r}: |q| <= {fmt(box.theta_max)} rad, |qdot| <= {fmt(box.nu_max)} rad/s, "
-          f"|u| <= {fmt(box.u_max)} N m")
+    print(f"robot {robot.name}: joints {robot.joint_names}, damping {fmt(robot.damping)} N m s/rad")
+    print(f"box {box.name!r}: |q| <= {fmt(box.theta_max)} rad, |qdot| <= {fmt(box.nu_max)} rad/s,")
+    print(f"  |u| <= {fmt(box.u_max)} N m")
 
     bounds = compute_bounds(Dynamics.load(robot), box, BoundSettings(n_samples=2048, n_starts=8, seed=0))
     for name, value in bounds.values().items():
         print(f"  {name:6s} = {value:10.5g}   ({getattr(bounds, name).guarantee})")
     system = SystemBounds.from_bounds(bounds, source="sampled + local optimum (estimates)")
 
-    print(f"{'T [s]':>6s} {'sigma [1/s]':>12s} {'eta [N m]':>10s} {'radius [deg]':>13s} {'limited by':>16s} "
-          f"{'u_min [N m]':>12s} {'d_bar [N m]':>12s}")
+    print(f"{'T [s]':>6s} {'sigma [1/s]':>11s} {'eta [N m]':>9s} {'radius [deg]':>12s} {'limited by':>15s} "
+          f"{'u_min [N m]':>11s} {'d_bar [N m]':>11s}")
     sets: dict[float, ViableSet] = {}
     for T in T_VALUES_S:
         try:
@@ -80,8 +80,8 @@ def main(out_dir: Path) -> Path:
             continue
         r = vs.radius()
         sets[T] = vs
-        print(f"{T:6.2f} {result.sigma:12.4g} {result.eta:10.4g} {math.degrees(r.radius_rad):13.2f} "
-              f"{r.limited_by:>16s} {result.u_min:12.4g} {result.d_bar:12.4g}")
+        print(f"{T:6.2f} {result.sigma:11.4g} {result.eta:9.4g} {math.degrees(r.radius_rad):12.2f} "
+              f"{r.limited_by:>15s} {result.u_min:11.4g} {result.d_bar:11.4g}")
 
     q2 = np.linspace(box.theta_min[1], box.theta_max[1], GRID)
     q3 = np.linspace(box.theta_min[2], box.theta_max[2], GRID)
@@ -116,9 +116,11 @@ def verify(robot: Robot, box: ConstraintBox, system: SystemBounds, boundary: int
     """Simulate the controller from the boundary and the inside of S(T; u*) and check Theorem 2 per run."""
     dyn = Dynamics.load(robot)
     q_star = np.zeros(robot.n)
-    print(f"closed-loop check: {boundary} boundary + {inside} inside states per T, gains {GAINS}")
+    print(f"closed-loop check: {boundary} boundary + {inside} inside states per T; Kp = {GAINS['Kp']} 1/s,")
+    print(f"  varrho = {GAINS['varrho']} N m, varpi = {GAINS['varpi']} rad/s; runs passing each check, and the")
+    print("  smallest margin to the position [rad] and velocity [rad/s] limits over all runs:")
     print(f"{'T [s]':>6s} {'runs':>5s} {'converged':>10s} {'position':>9s} {'velocity':>9s} {'barrier':>8s} "
-          f"{'worst position margin [rad]':>28s} {'worst velocity margin [rad/s]':>30s}")
+          f"{'pos. margin':>12s} {'vel. margin':>12s}")
     for T in VERIFY_T_S:
         vs = ViableSet.build(system, box, T)
         edge, core = vs.boundary_points(boundary, seed=0), vs.sample(inside, seed=1)
@@ -134,8 +136,8 @@ def verify(robot: Robot, box: ConstraintBox, system: SystemBounds, boundary: int
             "barrier": batch.completed,
         }
         counts = " ".join(f"{int(np.sum(v)):>{w}d}" for v, w in zip(checks.values(), (10, 9, 9, 8)))
-        print(f"{T:6.2f} {batch.size:5d} {counts} {float(np.min(batch.min_position_margin_rad)):28.3g} "
-              f"{float(np.min(batch.min_velocity_margin_rad_s)):30.3g}")
+        print(f"{T:6.2f} {batch.size:5d} {counts} {float(np.min(batch.min_position_margin_rad)):12.3g} "
+              f"{float(np.min(batch.min_velocity_margin_rad_s)):12.3g}")
 
 
 if __name__ == "__main__":
