@@ -4,6 +4,8 @@
    reference, the paper's gains, uniform disturbance): the compiled simulator
    against a plain Python loop (numpy controller, ``pinocchio.aba`` at each RK4
    stage, the same step and integrator), and their ratio (target >= 20x).
+   The compiled time is the whole ``Simulator.run`` call: the integration and
+   the (compiled) evaluation of the law at every recorded sample.
 2. Monte-Carlo throughput: 1000 R2 runs and 200 iiwa14 runs of T + 2 s from
    random initial offsets (set-point tracking), compiled and threaded
    (targets: < 60 s and < 5 min).
@@ -19,34 +21,46 @@ from __future__ import annotations
 
 import math
 import resource
-import sys
+import statistics
 import time
-from pathlib import Path
 
 import numpy as np
-
-# run from a checkout: make the repository's packages win over any installed copy
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def single_run_ratio(t_final_s: float = 10.0) -> tuple[float, float, float]:
+def single_run_ratio(t_final_s: float = 10.0, repeats: int = 3) -> tuple[float, float, float]:
+    """Wall time of one full ``Simulator.run`` (integration and post-processing) against ``run_python``.
+
+    Both use the same RK4 step ``dt`` and the same held disturbance sequence;
+    the compiled time is the median of ``repeats`` runs, the Python loop runs once.
+    """
     from feasibility.scenarios import build
 
     sim, q0, v0, *_ = build("iiwa14-comparison", t_final_s=t_final_s)
-    sim.run(q0, v0, 0.05)  # compile (cached on disk) and warm up
     start = time.perf_counter()
-    res_c = sim.run(q0, v0, t_final_s)
-    t_c = time.perf_counter() - start
+    sim.run(q0, v0, 0.05)  # compile or load the cached libraries, warm up
+    print(f"compile/load of the closed loop: {time.perf_counter() - start:.1f} s (not timed below)")
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        res_c = sim.run(q0, v0, t_final_s)
+        times.append(time.perf_counter() - start)
+    t_c = statistics.median(times)
     start = time.perf_counter()
-    res_p = sim.run_python(q0, v0, t_final_s)
+    res_p = sim.run_python(q0, v0, t_final_s, dt_s=res_c.dt_s)
     t_p = time.perf_counter() - start
+    if res_p.dt_s != res_c.dt_s or res_p.t_s.shape != res_c.t_s.shape:
+        raise RuntimeError("the two loops did not use the same step and samples")
     dq = float(np.max(np.abs(res_c.q - res_p.q)))
-    print(f"iiwa14 {t_final_s:g} s run, dt = {res_c.dt_s:.3g} s: compiled {t_c:.3f} s, python loop {t_p:.2f} s, "
-          f"max |q_compiled - q_python| = {dq:.2e} rad")
+    du = float(np.max(np.abs(res_c.u - res_p.u)))
+    steps = round((t_final_s) / res_c.dt_s)
+    print(f"iiwa14 {t_final_s:g} s run, RK4 dt = {res_c.dt_s:.4g} s ({steps} steps, {res_c.t_s.size} samples): "
+          f"compiled {t_c:.3f} s (median of {repeats}: {', '.join(f'{x:.3f}' for x in times)}; integration "
+          f"{res_c.info['wall_s']:.3f} s), python loop {t_p:.2f} s; max |q_c - q_py| = {dq:.2e} rad, "
+          f"max |u_c - u_py| = {du:.2e} N m; peak RSS {_peak_rss_mb():.0f} MB")
     return t_c, t_p, t_p / t_c
 
 

@@ -66,6 +66,9 @@ log = logging.getLogger(__name__)
 
 _BIG = 1e300
 
+#: Samples per call of the compiled output block (:meth:`ClosedLoop.output_block`).
+OUTPUT_BLOCK = 500
+
 
 class DynamicsLike(Protocol):
     """What the simulator needs of a dynamics object (e.g. :class:`feasibility.dynamics.Dynamics`)."""
@@ -347,7 +350,7 @@ class ClosedLoop:
         return ca.Function("cl_step", [xa, w, nz, h, p], [xa_out], ["xa", "w", "nz", "h", "p"], ["xa_next"])
 
     # --- compiled blocks ----------------------------------------------------------
-    def chunk(self, m: int, r: int, compiled: bool = True) -> ca.Function:
+    def chunk(self, m: int, r: int, compiled: bool = True, final_only: bool = False) -> ca.Function:
         """``(xa, W[n x r], NZ[2n x r], h, p) -> XA[n_aug x r]``: ``r`` sample periods of ``m`` RK4 steps each.
 
         Parameters
@@ -359,8 +362,12 @@ class ClosedLoop:
         compiled
             Compile to C (:func:`compile_function`); ``False`` keeps casadi's
             virtual machine.
+        final_only
+            Return only the augmented state after the last sample period,
+            ``XA[n_aug x 1]`` (batches: copying every intermediate state of
+            every run out of casadi costs more than integrating them).
         """
-        key = (m, r, compiled)
+        key = (m, r, compiled, final_only)
         if key in self._compiled:
             return self._compiled[key]
         xa = ca.MX.sym("xa", self.n_aug)
@@ -379,11 +386,92 @@ class ClosedLoop:
         hh = ca.MX.sym("h")
         pp = ca.MX.sym("p", self.n_p)
         X = acc(XA0, W, NZ, ca.repmat(hh, 1, r), ca.repmat(pp, 1, r))
-        fn = ca.Function(f"cl_chunk_m{m}_r{r}", [XA0, W, NZ, hh, pp], [X], ["xa", "W", "NZ", "h", "p"], ["XA"])
+        if final_only:
+            X = X[:, r - 1]
+        name = f"cl_chunk_m{m}_r{r}" + ("_final" if final_only else "")
+        fn = ca.Function(name, [XA0, W, NZ, hh, pp], [X], ["xa", "W", "NZ", "h", "p"], ["XA"])
         if compiled:
             fn = compile_function(fn)
         self._compiled[key] = fn
         return fn
+
+    def output_block(self, B: int = OUTPUT_BLOCK, compiled: bool = True) -> ca.Function:
+        """``(t[1 x B], X[nx x B], NZ[2n x B], p) -> (u, tau, chi, K, xi, y, barrier_margin)`` for ``B`` samples.
+
+        :attr:`outputs` mapped over ``B`` samples that share one parameter
+        vector, compiled once (cached on disk like :meth:`chunk`): the
+        post-processing of a run evaluates the law at every recorded sample,
+        which in casadi's virtual machine costs more than the integration.
+
+        Parameters
+        ----------
+        B
+            Samples per call.
+        compiled
+            Compile to C (:func:`compile_function`); ``False`` keeps casadi's
+            virtual machine.
+        """
+        key = ("out", B, compiled)
+        if key in self._compiled:
+            return self._compiled[key]
+        mapped = self.outputs.map(B, [False, False, False, True], [False] * self.outputs.n_out())
+        args = mapped.mx_in()
+        fn = ca.Function(f"cl_out_b{B}", args, mapped.call(args), self.outputs.name_in(), self.outputs.name_out())
+        if compiled:
+            fn = compile_function(fn)
+        self._compiled[key] = fn
+        return fn
+
+    def evaluate_outputs(self, t_s: np.ndarray, X: np.ndarray, NZ: np.ndarray | None, p: np.ndarray,
+                         compiled: bool = True) -> tuple[np.ndarray, ...]:
+        """The law's outputs at many samples of one run.
+
+        Parameters
+        ----------
+        t_s
+            Sample times [s], ``(m,)``.
+        X
+            States ``[q, v, z]`` at those times, ``(m, nx)``.
+        NZ
+            Measurement noise ``[n_q, n_v]`` seen at each sample, ``(m, 2n)``, or ``None`` (none).
+        p
+            The run's parameter vector, ``(n_p,)``.
+        compiled
+            Use the compiled block (:meth:`output_block`).
+
+        Returns
+        -------
+        u, tau, chi, K, xi, y, barrier_margin
+            Arrays with one row per sample: ``(m, n)``, ``(m, n)``, ``(m, n)``,
+            ``(m,)``, ``(m, 2n)``, ``(m, 2n)``, ``(m,)``.
+        """
+        t = np.asarray(t_s, float).reshape(-1)
+        m = t.size
+        B = OUTPUT_BLOCK
+        fn = self.output_block(B, compiled)
+        nb = max(1, -(-m // B))
+        T = np.zeros((1, nb * B))
+        T[0, :m] = t
+        XX = np.zeros((self.nx, nb * B))
+        XX[:, :m] = np.asarray(X, float).T
+        if m < nb * B:
+            XX[:, m:] = XX[:, m - 1 : m]  # repeat a valid state: padding must not produce NaNs
+            T[0, m:] = t[-1]
+        NN = np.zeros((2 * self.n, nb * B))
+        if NZ is not None:
+            NN[:, :m] = np.asarray(NZ, float).T
+        pp = np.asarray(p, float).reshape(-1, 1)
+        parts: list[list[np.ndarray]] = [[] for _ in range(self.outputs.n_out())]
+        for b in range(nb):
+            sl = slice(b * B, (b + 1) * B)
+            out = fn(T[:, sl], XX[:, sl], NN[:, sl], pp)
+            for k, o in enumerate(out):
+                parts[k].append(np.array(o))
+        res = []
+        for k, chunks in enumerate(parts):
+            a = np.hstack(chunks)[:, :m].T
+            res.append(a.reshape(-1) if self.outputs.name_out(k) in ("K", "barrier_margin") else a)
+        return tuple(res)
 
 
 # ---------------------------------------------------------------------------
@@ -572,37 +660,36 @@ class Simulator:
         stride = max(1, int(record_every))
         r = chunk_samples
         fn = self.loop.chunk(m, r, self.compiled)
-        xa = ca.DM(np.concatenate([s.x0, self.loop.acc.initial(t0_s)]))
-        pd = ca.DM(s.p)
-        rec = [np.array(xa).reshape(-1)]
+        xa = np.concatenate([s.x0, self.loop.acc.initial(t0_s)]).reshape(-1, 1)
+        pd = s.p.reshape(-1, 1)
         n_chunks = int(math.ceil(n_samples / r))
+        # random inputs as (channels, samples) arrays, padded to whole chunks, so
+        # that the loop below only slices numpy arrays and calls compiled code
+        WT = np.zeros((self.n, n_chunks * r))
+        NZT = np.zeros((2 * self.n, n_chunks * r))
+        WT[:, :n_samples] = W[:n_samples].T
+        NZT[:, :n_samples] = NZ[:n_samples].T
+        rec = [xa[:, 0].copy()]
         stop_row = self.loop.nx + self.loop.acc.slices["stopped"].start
         start = time.perf_counter()
         for b in range(n_chunks):
             sl = slice(b * r, (b + 1) * r)
-            Wb, NZb = self._pad(W[sl], r), self._pad(NZ[sl], r)
-            XA = fn(xa, ca.DM(Wb.T), ca.DM(NZb.T), h, pd)
-            xa = XA[:, -1]
-            XAn = np.array(XA)
+            XAn = np.array(fn(xa, WT[:, sl], NZT[:, sl], h, pd))
+            xa = XAn[:, -1:]
             n_valid = min(r, n_samples - b * r)
-            cols = [j for j in range(n_valid) if (b * r + j + 1) % stride == 0 or b * r + j + 1 == n_samples]
-            rec.extend(XAn[:, cols].T)
+            k = b * r + 1 + np.arange(n_valid)
+            cols = np.flatnonzero((k % stride == 0) | (k == n_samples))
+            rec.append(XAn[:, cols].T)
             if XAn[stop_row, -1] > 0.5:
                 break
         wall = time.perf_counter() - start
-        REC = np.array(rec)
+        REC = np.vstack([rec[0].reshape(1, -1)] + rec[1:])
         return self._result(REC, NZ, s, h, m, t_final_s, t0_s, stride, "rk4", wall)
 
     def _n_samples(self, t0_s: float, t_final_s: float) -> int:
         if not (math.isfinite(t_final_s) and t_final_s > t0_s):
             raise InputError("t_final_s", t_final_s, f"must be after t0 = {t0_s} s")
         return int(math.ceil((t_final_s - t0_s) / self.Ts - 1e-9))
-
-    @staticmethod
-    def _pad(a: np.ndarray, r: int) -> np.ndarray:
-        if a.shape[0] == r:
-            return a
-        return np.vstack([a, np.zeros((r - a.shape[0], a.shape[1]))])
 
     def _events(self, a: np.ndarray, t_end: float) -> tuple[tuple[Event, ...], bool]:
         A = self.loop.acc
@@ -656,8 +743,8 @@ class Simulator:
         X = REC[:, :nx]
         idx = np.minimum(np.round((t - t0_s) / self.Ts).astype(int), NZ.shape[0] - 1)
         nzs = NZ[idx] if self.noise is not None else np.zeros((t.size, 2 * n))
-        outs = self.loop.outputs.map(t.size)(t.reshape(1, -1), X.T, nzs.T, np.tile(s.p.reshape(-1, 1), (1, t.size)))
-        u, tau, chi, K, xi, y, _ = (np.array(o).T for o in outs)
+        u, tau, chi, K, xi, y, _ = self.loop.evaluate_outputs(t, X, nzs if self.noise is not None else None, s.p,
+                                                               self.compiled)
         qr, qdr, _ = self.controller.reference.evaluate(t)
         events, completed = self._events(final, t_final_s)
         metrics = self._metrics(final, t0_s + self.controller.gains.T_s)
@@ -754,7 +841,7 @@ class Simulator:
         else:
             h, m = self._steps(Q0[0], V0[0], t0_s, dt_s)
         r = max(1, int(chunk_samples))
-        fn = self.loop.chunk(m, r, self.compiled)
+        fn = self.loop.chunk(m, r, self.compiled, final_only=True)
         fmap = fn.map(N, "thread", max(1, int(threads)))
         XA = np.stack([np.concatenate([s.x0, self.loop.acc.initial(t0_s)]) for s in setups], axis=1)
         P = np.stack([s.p for s in setups], axis=1)
@@ -772,8 +859,13 @@ class Simulator:
                         NZi[0] = first_noise[i]
                     nzW[:, i * r : (i + 1) * r] = Wi.T
                     nzN[:, i * r : (i + 1) * r] = NZi.T
-            out = np.array(fmap(XA, nzW, nzN, h, P))
-            XA = out[:, r - 1 :: r]
+            rem = n_samples - b * r
+            if rem >= r:
+                XA = np.array(fmap(XA, nzW, nzN, h, P))
+            else:
+                # last, partial chunk: stop at t_final_s, not at the chunk's end
+                f_all = self.loop.chunk(m, r, self.compiled).map(N, "thread", max(1, int(threads)))
+                XA = np.array(f_all(XA, nzW, nzN, h, P))[:, rem - 1 :: r]
             if keep_trajectories:
                 for i in range(N):
                     traj[i].append(XA[:, i].copy())
@@ -805,9 +897,7 @@ class Simulator:
                 keep = np.concatenate([[True], np.diff(tt) > 0])
                 REC, tt = REC[keep], tt[keep]
                 q_r, v_r, _ = self.controller.reference.evaluate(tt)
-                outs = self.loop.outputs.map(tt.size)(tt.reshape(1, -1), REC[:, :nx].T, np.zeros((2 * n, tt.size)),
-                                                      np.tile(setups[i].p.reshape(-1, 1), (1, tt.size)))
-                u, tau, chi, K, xi, y, _ = (np.array(o).T for o in outs)
+                u, tau, chi, K, xi, y, _ = self.loop.evaluate_outputs(tt, REC[:, :nx], None, setups[i].p, self.compiled)
                 ev, comp = self._events(final_i, t_final_s)
                 results.append(SimulationResult(
                     t_s=tt, q=REC[:, :n], v=REC[:, n : 2 * n], q_ref=q_r, v_ref=v_r, u=u, tau=tau, chi=chi,
@@ -1048,8 +1138,7 @@ class Simulator:
         T, X = np.array(ts), np.array(xs)
         idx = np.minimum(np.round((T - t0_s) / self.Ts).astype(int), NZ.shape[0] - 1)
         nzs = NZ[idx] if self.noise is not None else np.zeros((T.size, 2 * n))
-        outs_fn = self.loop.outputs.map(T.size)
-        u, tau, chi, K, xi, y, _ = (np.array(o).T for o in outs_fn(T.reshape(1, -1), X.T, nzs.T, np.tile(p.reshape(-1, 1), (1, T.size))))
+        u, tau, chi, K, xi, y, _ = self.loop.evaluate_outputs(T, X, nzs, p, self.compiled)
         qr, qdr, _ = self.controller.reference.evaluate(T)
         outs = [self.controller.control(T[i], X[i, :n] + nzs[i, :n], X[i, n : 2 * n] + nzs[i, n:], s.state.with_z(X[i, 2 * n :]), on_barrier="flag") for i in range(T.size)]
         events = self._sample_events(T, X, outs)

@@ -214,6 +214,16 @@ def test_batch_equals_single_runs(oracle):
         assert batch.final_norm_e_rad[i] == pytest.approx(np.linalg.norm(single.e[-1]), rel=1e-9)
 
 
+def test_batch_stops_at_the_final_time_within_a_chunk(oracle):
+    # 250 samples in chunks of 100: the last call must stop after 50 samples (oracle: a single run)
+    ctrl, q0, v0 = r2_setup(Kp=[60.0, 18.0])
+    sim = Simulator(oracle, ctrl, Disturbance.cao_r2(), compiled=False)
+    batch = sim.run_batch(np.array([q0]), np.zeros((1, 2)), 0.25, chunk_samples=100, threads=1)
+    single = sim.run(q0, v0, 0.25, dt_s=batch.info["dt_s"])
+    assert single.t_s[-1] == pytest.approx(0.25, abs=1e-12)
+    assert batch.final_norm_e_rad[0] == pytest.approx(np.linalg.norm(single.e[-1]), rel=1e-12)
+
+
 def test_in_loop_metrics_match_metrics_from_samples(oracle):
     # in-loop accumulation at every step (step = sample period here) vs Metrics.from_samples
     ctrl, q0, v0 = r2_setup(Kp=[60.0, 18.0], T_s=0.5)
