@@ -11,8 +11,6 @@ encloses each supremum (infimum) in an interval ``[lo, hi]``:
   box, obtained by interval arithmetic with outward rounding
   (:mod:`feasibility.interval`).
 
-Method
-------
 The box is split into sub-boxes. On each, a first-order Taylor model of the
 dynamics term (:meth:`feasibility.interval.IntervalFunction.affine`)
 
@@ -59,7 +57,7 @@ import numpy as np
 from .box import ConstraintBox
 from .interval import SAFE, TINY, AffineForm, IntervalFunction, TrigPolynomial, down, trig_degrees, up
 
-__all__ = ["CertifiedBound", "certify_bounds", "format_certified", "CertifySettings"]
+__all__ = ["CertifiedBound", "certify_bounds", "format_certified", "CertifySettings", "eig_bounds", "extreme_eig_perturbed"]
 
 log = logging.getLogger(__name__)
 
@@ -142,7 +140,13 @@ class CertifiedBound:
         return self.enclosure[0] if self.kind == "sup" else self.enclosure[1]
 
     def contains(self, value: float) -> bool:
-        """Whether ``value`` lies in the enclosure."""
+        """Whether ``value`` lies in the enclosure.
+
+        Parameters
+        ----------
+        value
+            The number to test.
+        """
         return self.enclosure[0] <= value <= self.enclosure[1]
 
     def to_dict(self) -> dict[str, Any]:
@@ -180,6 +184,16 @@ class CertifySettings:
         limit) when the joints it depends on plus ``n - 1`` are at most this
         many; otherwise the tensor norm is bounded by the smallest norm of
         its three unfoldings (a relaxation with a gap that does not close).
+    coriolis
+        ``"christoffel"``: bound the Christoffel-symbol factorisation
+        :math:`C_{ij} = \\sum_k \\Gamma_{ijk} v_k`,
+        :math:`\\Gamma_{ijk} = \\tfrac12(\\partial_k M_{ij} + \\partial_j M_{ik} - \\partial_i M_{jk})`,
+        from the exact trigonometric form of :math:`M`; Pinocchio's
+        ``computeCoriolisMatrix`` is this factorisation, which is checked at
+        sample configurations (falls back to ``"graph"`` if the check fails
+        or :math:`M` has no trigonometric form). ``"graph"``: Taylor models
+        along the casadi graph of :math:`C` (rigorous for that graph, but
+        loose on deep graphs).
     use_base_invariance
         Drop the coordinate of joints attached to the fixed base from
         :math:`M` and :math:`C` (rigid-motion invariance, see the module notes).
@@ -191,6 +205,7 @@ class CertifySettings:
     max_vertices_dim: int = 8
     max_grid_points: int = 400_000
     max_sphere_dims: int = 8
+    coriolis: str = "christoffel"
     use_base_invariance: bool = True
     history_every_s: float = 1.0
 
@@ -349,6 +364,40 @@ class _UpperTriangle:
         A = self.tp.taylor_model(centre, radius)
         k = self.index
         return AffineForm(A.c[:, k], A.g[:, k], A.e[:, k], A.share[:, k])
+
+
+class _Christoffel:
+    """Christoffel symbols :math:`\\Gamma_{ijk}` (:math:`j \\le k`) of :math:`M` as one trigonometric polynomial."""
+
+    def __init__(self, trigM: "_UpperTriangle", n: int, dims: list[int]) -> None:
+        tp = trigM.tp
+        tri = trigM.index.reshape(n, n).T  # tri[i, j]: output of M_ij in the upper-triangle polynomial
+        pos = {q: a for a, q in enumerate(dims)}
+        dM = {q: tp.derivative(a) for q, a in pos.items()}
+        shape = tp.mid.shape[1:]
+        zero = np.zeros(shape)
+
+        def term(m: int, a: int, b: int) -> tuple[np.ndarray, np.ndarray, float]:
+            if m not in dM:
+                return zero, zero, 0.0
+            o = tri[a, b]
+            return dM[m].mid[o], dM[m].rad[o], float(dM[m].tau[o])
+
+        keys, mids, rads, taus = [], [], [], []
+        for i in range(n):
+            for j in range(n):
+                for k in range(j, n):
+                    (A, rA, tA), (B, rB, tB), (Cm, rC, tC) = term(k, i, j), term(j, i, k), term(i, j, k)
+                    mid = 0.5 * ((A + B) - Cm)
+                    rad = 0.5 * (rA + rB + rC) + _U * (np.abs(A) + np.abs(B) + np.abs(Cm))
+                    keys.append((i, j, k))
+                    mids.append(mid)
+                    rads.append(SAFE * rad + TINY)
+                    taus.append(SAFE * 0.5 * (tA + tB + tC) + TINY)
+        self.tp = TrigPolynomial.from_coefficients(np.array(mids), np.array(rads), np.array(taus), tp.K, dims, tp.n_in)
+        index = {key: a for a, key in enumerate(keys)}
+        # slice k, entry (i, j) = Gamma_{i, min(j,k), max(j,k)}
+        self.index = np.array([[[index[(i, min(j, k), max(j, k))] for j in range(n)] for i in range(n)] for k in range(n)])
 
 
 # --- the quantities -----------------------------------------------------------------------
@@ -543,16 +592,25 @@ class _Coriolis(_Quantity):
     name = "C_max"
     method = "first-order Taylor models of C(q, e_k), vertex maximisation, unfolding norms of the slice tensor"
 
-    def __init__(self, fC: ca.Function, n: int, dims: list[int], fixed: np.ndarray, settings: CertifySettings) -> None:
+    def __init__(self, fC: ca.Function, n: int, dims: list[int], fixed: np.ndarray, settings: CertifySettings,
+                 christoffel: _Christoffel | None = None) -> None:
         super().__init__(len(dims), settings)
         self.fC, self.iC, self.n, self.dims, self.fixed = fC, IntervalFunction(fC), n, dims, fixed
         self.eye = np.eye(n)
+        self.chr = christoffel
+        if christoffel is not None:
+            self.method = ("Christoffel symbols from the exact trigonometric form of M, second-order expansion, "
+                           "vertex maximisation, unfolding norms of the slice tensor")
 
     _full = _Eigen._full
 
     def _slices_affine(self, centre, radius):
         """Taylor models of the slices: ``c`` ``(N, k, i, j)``, ``g`` ``(N, k, i, j, d)``, ``e`` like ``c``."""
         N, n = centre.shape[0], self.n
+        if self.chr is not None:
+            A = self.chr.tp.taylor_model(centre, radius)
+            k = self.chr.index  # (k, i, j)
+            return A.c[:, k], A.g[:, k], A.e[:, k], A.share[:, k]
         qc = np.repeat(self._full(centre), n, axis=0)
         rad = np.zeros_like(qc)
         if self.d:
@@ -864,6 +922,22 @@ def _depends(expr: ca.SX, q: ca.SX, n: int) -> list[int]:
     return [i for i in range(n) if ca.depends_on(expr, q[i])]
 
 
+def _christoffel_check(dyn, chr_: _Christoffel, fixed: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                       base: list[int]) -> tuple[float, float]:
+    """Largest deviation of Pinocchio's C from the Christoffel factorisation at seeded states, and the scale of C."""
+    n = dyn.n
+    rng = np.random.default_rng(12345)
+    N = 256
+    Q = rng.uniform(lo, hi, (N, n))
+    Q[:, base] = fixed[base]
+    V = rng.normal(size=(N, n))
+    Cp = np.array(dyn.C.map(N)(Q.T, V.T)).reshape(n, N, n).transpose(1, 0, 2)
+    vals = chr_.tp.values(Q[:, chr_.tp.dims])  # (N, outputs)
+    T = vals[:, chr_.index]  # (N, k, i, j)
+    Cc = np.einsum("nkij,nk->nij", T, V)
+    return float(np.max(np.abs(Cp - Cc))), float(np.max(np.abs(Cp)))
+
+
 def _enclosure(kind: str, lower_attained: float, upper_proven: float) -> tuple[float, float]:
     """Enclosure and gap of a supremum problem; for an infimum the negated problem is solved."""
     if kind == "sup":
@@ -977,7 +1051,7 @@ def certify_bounds(
     settings: CertifySettings | None = None,
     names: tuple[str, ...] = ("M_max", "M_min", "C_max", "G_max", "F_max"),
 ) -> dict[str, CertifiedBound]:
-    """Certified enclosures of M̄, M_, C̄, Ḡ, F̄ (and m̄ = 1/M_, m_ = 1/M̄) over the position box.
+    """Certified enclosures of ``M_max``, ``M_min``, ``C_max``, ``G_max``, ``F_max`` (and ``m_max``, ``m_min``) over the position box.
 
     Parameters
     ----------
@@ -1049,6 +1123,7 @@ def certify_bounds(
         return [] if b is None or b.q is None else [np.asarray(b.q, float)]
 
     out: dict[str, CertifiedBound] = {}
+    trigM = None
     if "M_max" in names or "M_min" in names:
         Mexpr = dyn.M(q_inv)
         fM = ca.Function("M_inv", [q], [Mexpr])
@@ -1073,14 +1148,35 @@ def certify_bounds(
         Cexpr = dyn.C(q_inv, v)
         fC = ca.Function("C_inv", [q, v], [Cexpr])
         dims = _depends(Cexpr, q, n)
+        chr_ = None
+        c_note = inv_note
+        if s.coriolis == "christoffel":
+            if "M_max" not in names and "M_min" not in names:
+                Mexpr = dyn.M(q_inv)
+                dimsM = _depends(Mexpr, q, n)
+                fMtri = ca.Function("M_upper", [q], [ca.vertcat(*[Mexpr[i, j] for j in range(n) for i in range(j + 1)])])
+                tpM = _trig_form(fMtri, dimsM, s)
+                trigM = None if tpM is None else _UpperTriangle(tpM, n)
+            if trigM is not None:
+                say("building the Christoffel symbols of M")
+                chr_ = _Christoffel(trigM, n, trigM.tp.dims)
+                dev, scale = _christoffel_check(dyn, chr_, fixed, lo_box, hi_box, base)
+                if dev <= 1e-6 * scale:
+                    dims = list(trigM.tp.dims)
+                    c_note = "; ".join(x for x in (inv_note, (
+                        f"C bounded as the Christoffel-symbol factorisation of M; Pinocchio's C equals it "
+                        f"(largest deviation {dev:.1e} at 256 sampled states, |C| up to {scale:.2g})")) if x)
+                else:
+                    log.warning("C differs from the Christoffel factorisation of M by %.3g: using the graph of C", dev)
+                    chr_ = None
         say(f"certifying C_max over {len(dims)} joints (budget {budget_s:g} s)")
-        prob = _Coriolis(fC, n, dims, fixed, s)
+        prob = _Coriolis(fC, n, dims, fixed, s, chr_)
         st = [x[dims] for x in starts("C_max")]
         if len(dims) + n - 1 <= s.max_sphere_dims:
             wv = getattr(getattr(witnesses, "C_max", None), "v", None)
             prob = _CoriolisSphere(prob)
             st = [prob.to_face(x, None if wv is None else np.asarray(wv, float)) for x in st]
-        out["C_max"] = _run(prob, lo_box[dims], hi_box[dims], budget_s, rel_gap, st, say, inv_note)
+        out["C_max"] = _run(prob, lo_box[dims], hi_box[dims], budget_s, rel_gap, st, say, c_note)
     if "G_max" in names:
         Gexpr = dyn.G(q)
         fG = ca.Function("G", [q], [Gexpr])
@@ -1100,7 +1196,13 @@ _LABELS = {"M_max": "M̄", "M_min": "M_", "m_max": "m̄", "m_min": "m_", "C_max"
 
 
 def format_certified(results: dict[str, CertifiedBound]) -> str:
-    """Plain-text lines: name, enclosure, relative gap, certified or not, boxes and time."""
+    """Plain-text lines: name, enclosure, relative gap, certified or not, boxes and time.
+
+    Parameters
+    ----------
+    results
+        The output of :func:`certify_bounds`.
+    """
     lines = ["certified enclosures (attained end, proven end):"]
     for name, b in results.items():
         status = "certified" if b.certified else "NOT certified"

@@ -46,6 +46,10 @@ import numpy as np
 __all__ = [
     "Interval",
     "IntervalFunction",
+    "AffineForm",
+    "TrigPolynomial",
+    "trig_degrees",
+    "sin_cos",
     "UnsupportedOperation",
     "add",
     "sub",
@@ -93,56 +97,118 @@ class UnsupportedOperation(NotImplementedError):
 
 # --- rounding ---------------------------------------------------------------------------
 def down(x: np.ndarray) -> np.ndarray:
-    """The next float below ``x`` (one ulp outward for a lower end)."""
+    """The next float below ``x`` (one ulp outward for a lower end).
+
+    Parameters
+    ----------
+    x
+        Floats.
+    """
     return np.nextafter(x, -np.inf)
 
 
 def up(x: np.ndarray) -> np.ndarray:
-    """The next float above ``x`` (one ulp outward for an upper end)."""
+    """The next float above ``x`` (one ulp outward for an upper end).
+
+    Parameters
+    ----------
+    x
+        Floats.
+    """
     return np.nextafter(x, np.inf)
 
 
 def from_point(x: np.ndarray | float) -> Pair:
-    """The degenerate interval ``[x, x]`` of float values (exact: no rounding)."""
+    """The degenerate interval ``[x, x]`` of float values (exact: no rounding).
+
+    Parameters
+    ----------
+    x
+        Floats.
+    """
     arr = np.asarray(x, dtype=float)
     return arr, arr
 
 
 def hull(a: Pair, b: Pair) -> Pair:
-    """Smallest interval holding both."""
+    """Smallest interval holding both.
+
+    Parameters
+    ----------
+    a, b
+        ``(lo, hi)`` pairs of arrays (broadcast together).
+    """
     return np.minimum(a[0], b[0]), np.maximum(a[1], b[1])
 
 
 def mag(a: Pair) -> np.ndarray:
-    """Magnitude :math:`\\max(|\\underline a|, |\\overline a|)`."""
+    """Magnitude :math:`\\max(|\\underline a|, |\\overline a|)`.
+
+    Parameters
+    ----------
+    a
+        ``(lo, hi)`` pair of arrays.
+    """
     return np.maximum(np.abs(a[0]), np.abs(a[1]))
 
 
 # --- arithmetic -----------------------------------------------------------------------------
 def add(a: Pair, b: Pair) -> Pair:
-    """:math:`[a] + [b]`, rounded outward."""
+    """:math:`[a] + [b]`, rounded outward.
+
+    Parameters
+    ----------
+    a, b
+        ``(lo, hi)`` pairs of arrays (broadcast together).
+    """
     return down(a[0] + b[0]), up(a[1] + b[1])
 
 
 def sub(a: Pair, b: Pair) -> Pair:
-    """:math:`[a] - [b]`, rounded outward."""
+    """:math:`[a] - [b]`, rounded outward.
+
+    Parameters
+    ----------
+    a, b
+        ``(lo, hi)`` pairs of arrays (broadcast together).
+    """
     return down(a[0] - b[1]), up(a[1] - b[0])
 
 
 def neg(a: Pair) -> Pair:
-    """:math:`-[a]` (exact)."""
+    """:math:`-[a]` (exact).
+
+    Parameters
+    ----------
+    a
+        ``(lo, hi)`` pair of arrays.
+    """
     return -a[1], -a[0]
 
 
 def scale(c: float, a: Pair) -> Pair:
-    """:math:`c\\,[a]` for a float constant ``c``, rounded outward."""
+    """:math:`c\\,[a]` for a float constant ``c``, rounded outward.
+
+    Parameters
+    ----------
+    c
+        Float factor (exact).
+    a
+        ``(lo, hi)`` pair of arrays.
+    """
     if c >= 0.0:
         return down(c * a[0]), up(c * a[1])
     return down(c * a[1]), up(c * a[0])
 
 
 def mul(a: Pair, b: Pair) -> Pair:
-    """:math:`[a][b]`: extreme of the four end products, rounded outward."""
+    """:math:`[a][b]`: extreme of the four end products, rounded outward.
+
+    Parameters
+    ----------
+    a, b
+        ``(lo, hi)`` pairs of arrays (broadcast together).
+    """
     p1, p2, p3, p4 = a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1]
     lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))
     hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
@@ -154,7 +220,13 @@ def mul(a: Pair, b: Pair) -> Pair:
 
 
 def div(a: Pair, b: Pair) -> Pair:
-    """:math:`[a]/[b]`; the whole real line where :math:`0 \\in [b]`."""
+    """:math:`[a]/[b]`; the whole real line where :math:`0 \\in [b]`.
+
+    Parameters
+    ----------
+    a, b
+        ``(lo, hi)`` pairs of arrays (broadcast together).
+    """
     zero = (b[0] <= 0.0) & (b[1] >= 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         q1, q2, q3, q4 = a[0] / b[0], a[0] / b[1], a[1] / b[0], a[1] / b[1]
@@ -166,7 +238,13 @@ def div(a: Pair, b: Pair) -> Pair:
 
 
 def sqr(a: Pair) -> Pair:
-    """:math:`[a]^2` (tight: :math:`[0, \\cdot]` when :math:`0 \\in [a]`), rounded outward."""
+    """:math:`[a]^2` (tight: :math:`[0, \\cdot]` when :math:`0 \\in [a]`), rounded outward.
+
+    Parameters
+    ----------
+    a
+        ``(lo, hi)`` pair of arrays.
+    """
     l2, h2 = a[0] * a[0], a[1] * a[1]
     lo = np.where(a[0] >= 0.0, l2, np.where(a[1] <= 0.0, h2, 0.0))
     hi = np.maximum(l2, h2)
@@ -174,7 +252,13 @@ def sqr(a: Pair) -> Pair:
 
 
 def sqrt(a: Pair) -> Pair:
-    """:math:`\\sqrt{[a]}` over the non-negative part of ``[a]``; ``nan`` if all of it is negative."""
+    """:math:`\\sqrt{[a]}` over the non-negative part of ``[a]``; ``nan`` if all of it is negative.
+
+    Parameters
+    ----------
+    a
+        ``(lo, hi)`` pair of arrays.
+    """
     lo = np.maximum(a[0], 0.0)
     with np.errstate(invalid="ignore"):
         hi = np.where(a[1] < 0.0, np.nan, a[1])
@@ -182,13 +266,25 @@ def sqrt(a: Pair) -> Pair:
 
 
 def inv(a: Pair) -> Pair:
-    """:math:`1/[a]`."""
+    """:math:`1/[a]`.
+
+    Parameters
+    ----------
+    a
+        ``(lo, hi)`` pair of arrays.
+    """
     one = np.ones_like(a[0])
     return div((one, one), a)
 
 
 def fabs(a: Pair) -> Pair:
-    """:math:`|[a]|` (exact)."""
+    """:math:`|[a]|` (exact).
+
+    Parameters
+    ----------
+    a
+        ``(lo, hi)`` pair of arrays.
+    """
     lo = np.where(a[0] >= 0.0, a[0], np.where(a[1] <= 0.0, -a[1], 0.0))
     return lo, mag(a)
 
@@ -255,6 +351,11 @@ def sin_cos(a: Pair) -> tuple[Pair, Pair]:
 
     The end values come from Arb balls; a maximum (minimum) of the function
     inside the interval sets the upper (lower) end to 1 (-1).
+
+    Parameters
+    ----------
+    a
+        ``(lo, hi)`` pair of arrays.
     """
     lo, hi = np.asarray(a[0], dtype=float), np.asarray(a[1], dtype=float)
     tl, th = _trig_table(lo), _trig_table(hi)
@@ -271,12 +372,24 @@ def sin_cos(a: Pair) -> tuple[Pair, Pair]:
 
 
 def sin(a: Pair) -> Pair:
-    """:math:`\\sin[a]`, rigorous (Arb end values, range test for the extrema)."""
+    """:math:`\\sin[a]`, rigorous (Arb end values, range test for the extrema).
+
+    Parameters
+    ----------
+    a
+        ``(lo, hi)`` pair of arrays.
+    """
     return sin_cos(a)[0]
 
 
 def cos(a: Pair) -> Pair:
-    """:math:`\\cos[a]`, rigorous (Arb end values, range test for the extrema)."""
+    """:math:`\\cos[a]`, rigorous (Arb end values, range test for the extrema).
+
+    Parameters
+    ----------
+    a
+        ``(lo, hi)`` pair of arrays.
+    """
     return sin_cos(a)[1]
 
 
@@ -288,6 +401,11 @@ class Interval:
     Arithmetic operators and :meth:`sin`, :meth:`cos`, :meth:`sqrt` round
     outward, so the result contains every exact result for operands inside
     the operand intervals.
+
+    Parameters
+    ----------
+    lo, hi
+        Lower and upper ends (broadcast to one shape; ``lo <= hi``).
     """
 
     lo: np.ndarray
@@ -307,7 +425,13 @@ class Interval:
 
     @classmethod
     def point(cls, x: np.ndarray | float) -> "Interval":
-        """The degenerate interval ``[x, x]``."""
+        """The degenerate interval ``[x, x]``.
+
+        Parameters
+        ----------
+        x
+            Floats.
+        """
         return cls(x, x)
 
     @property
@@ -326,7 +450,13 @@ class Interval:
         return self.hi - self.lo
 
     def contains(self, x: np.ndarray | float) -> np.ndarray:
-        """Elementwise ``lo <= x <= hi``."""
+        """Elementwise ``lo <= x <= hi``.
+
+        Parameters
+        ----------
+        x
+            Values to test.
+        """
         return (self.lo <= x) & (x <= self.hi)
 
     @staticmethod
@@ -431,7 +561,13 @@ class IntervalFunction:
 
     # -- values -------------------------------------------------------------------------------
     def __call__(self, *inputs: Pair) -> list[Pair]:
-        """Enclosures of the outputs for inputs anywhere in the input intervals."""
+        """Enclosures of the outputs for inputs anywhere in the input intervals.
+
+        Parameters
+        ----------
+        *inputs
+            One ``(lo, hi)`` pair of shape ``(N, nnz_in)`` per Function input.
+        """
         if len(inputs) != self.n_in:
             raise ValueError(f"{self.name}: expected {self.n_in} inputs, got {len(inputs)}")
         ins = [(np.atleast_2d(np.asarray(lo, float)), np.atleast_2d(np.asarray(hi, float))) for lo, hi in inputs]
@@ -635,11 +771,20 @@ class AffineForm:
     """First-order Taylor models of ``N`` boxes: :math:`f(q) \\in c + g^\\top (q - q_c) \\pm e`.
 
     For every point :math:`q` with :math:`|q_i - q_{c,i}| \\le r_i` the exact
-    value lies within ``e`` of the affine function. Arrays: ``c`` ``(N, m)``,
-    ``g`` ``(N, m, d)``, ``e`` ``(N, m)`` (``m`` outputs, ``d`` active
-    inputs). ``share`` ``(N, m, d)`` splits the nonlinear part of ``e``
-    among the inputs (a heuristic for where to split a box; not part of the
-    guarantee).
+    value lies within ``e`` of the affine function.
+
+    Parameters
+    ----------
+    c
+        Centre values ``(N, m)`` (``m`` outputs).
+    g
+        Gradients ``(N, m, d)`` (``d`` variables).
+    e
+        Error bounds ``(N, m)``.
+    share
+        ``(N, m, d)``: how the nonlinear part of ``e`` splits among the
+        variables (a heuristic for where to split a box; not part of the
+        guarantee).
     """
 
     c: np.ndarray
@@ -648,7 +793,13 @@ class AffineForm:
     share: np.ndarray
 
     def interval(self, r: np.ndarray) -> Pair:
-        """Interval enclosure ``c -/+ (|g| r + e)`` for radii ``r`` of shape ``(N, d)``."""
+        """Interval enclosure ``c -/+ (|g| r + e)``.
+
+        Parameters
+        ----------
+        r
+            Radii of the box, ``(N, d)``.
+        """
         rho = SAFE * (np.einsum("nmd,nd->nm", np.abs(self.g), r) + self.e) + TINY
         return down(self.c - rho), up(self.c + rho)
 
@@ -858,6 +1009,11 @@ def trig_degrees(function: ca.Function) -> np.ndarray | None:
     returned count (sine or cosine: 1, sums: maximum, products: sum), and
     the output is a trigonometric polynomial of that degree in :math:`q_i`.
 
+    Parameters
+    ----------
+    function
+        casadi SX Function with one input and one output.
+
     Returns
     -------
     ndarray or None
@@ -1065,20 +1221,83 @@ class TrigPolynomial:
                     K[axis] -= 1
                 else:
                     break
-        self.K = K
         self.degree = D
+        self._setup(mid, rad, SAFE * tau + TINY, K)
+
+    def _setup(self, mid: np.ndarray, rad: np.ndarray, tau: np.ndarray, K: list[int]) -> None:
+        self.K = list(K)
+        self.m = mid.shape[0]
         self.mid = np.ascontiguousarray(mid)
         self.rad = np.ascontiguousarray(rad)
-        self.tau = SAFE * tau + TINY
+        self.tau = tau
         d = len(K)
         self.d = d
         self.kvec = [np.array([0.0] + [float(k) for k in range(1, Km + 1) for _ in (0, 1)]) for Km in K]
-        mag = np.abs(self.mid) + self.rad
-        # K_beta = sum_alpha |a_alpha| prod_m k_m^beta_m for |beta| <= 3 (rounding and remainder bounds)
-        self._mag_moments = self._moments(mag, 3)
-        self._rad_moments = self._moments(self.rad, 2)
+        self._mag_cache: dict[tuple[int, ...], np.ndarray] | None = None
+        self._rad_cache: dict[tuple[int, ...], np.ndarray] | None = None
         # float operations along one contraction path (sums, products, basis errors)
         self._L = sum(len(k) + 3 for k in self.kvec) + 4 * d + 8
+
+    @property
+    def _mag_moments(self) -> dict[tuple[int, ...], np.ndarray]:
+        # K_beta = sum_alpha |a_alpha| prod_m k_m^beta_m for |beta| <= 3 (rounding and remainder bounds)
+        if self._mag_cache is None:
+            self._mag_cache = self._moments(np.abs(self.mid) + self.rad, 3)
+        return self._mag_cache
+
+    @property
+    def _rad_moments(self) -> dict[tuple[int, ...], np.ndarray]:
+        if self._rad_cache is None:
+            self._rad_cache = self._moments(self.rad, 2)
+        return self._rad_cache
+
+    @classmethod
+    def from_coefficients(cls, mid: np.ndarray, rad: np.ndarray, tau: np.ndarray, K: Sequence[int],
+                          dims: Sequence[int], n_in: int) -> "TrigPolynomial":
+        """A trigonometric polynomial from coefficient enclosures.
+
+        Parameters
+        ----------
+        mid, rad
+            Coefficients ``(m, 2K_1+1, ..., 2K_d+1)``: each exact coefficient is within ``rad`` of ``mid``.
+        tau
+            ``(m,)`` uniform bound of the part of each output not represented.
+        K
+            Degree in each variable.
+        dims
+            Input entries of the variables.
+        n_in
+            Number of input entries.
+        """
+        self = cls.__new__(cls)
+        self.dims = list(dims)
+        self.n_in = n_in
+        self.function = None
+        self.degree = list(K)
+        self._setup(np.asarray(mid, float), np.asarray(rad, float), np.asarray(tau, float), list(K))
+        return self
+
+    def derivative(self, axis: int) -> "TrigPolynomial":
+        """The partial derivative with respect to variable ``axis`` (exact on the coefficients for degrees up to 2).
+
+        Parameters
+        ----------
+        axis
+            Position of the variable in :attr:`dims`.
+        """
+        D1 = _basis_derivative(self.K[axis], 1)
+        # coefficients of d/dx sum_j a_j phi_j = sum_j a_j (D1 phi)_j: new a = D1^T a along the axis
+        mid = np.moveaxis(np.moveaxis(self.mid, axis + 1, -1) @ D1, -1, axis + 1)
+        absD = np.abs(D1)
+        rad = np.moveaxis(np.moveaxis(self.rad, axis + 1, -1) @ absD, -1, axis + 1)
+        exact = all(float(k).is_integer() and (k == 0 or (int(k) & (int(k) - 1)) == 0) for k in self.kvec[axis])
+        if not exact:  # multiplication by a k that is not a power of two rounds
+            rad = rad + _U * np.abs(mid)
+        # the represented remainder: each dropped frequency is at most the degree bound D of the source
+        tau = self.tau * max(self.degree[axis], 1) if self.degree else self.tau
+        out = TrigPolynomial.from_coefficients(mid, SAFE * rad + TINY, SAFE * tau + TINY, self.K, self.dims, self.n_in)
+        out.degree = list(self.degree)
+        return out
 
     @property
     def n_terms(self) -> int:
@@ -1086,14 +1305,20 @@ class TrigPolynomial:
         return int(np.prod([2 * k + 1 for k in self.K]))
 
     def _moments(self, A: np.ndarray, order: int) -> dict[tuple[int, ...], np.ndarray]:
-        """``{beta: (m,) array}`` of :math:`\\sum_\\alpha A_\\alpha \\prod_m k_{\\alpha_m}^{\\beta_m}`, :math:`|\\beta| \\le` order."""
-        out = {}
-        for beta in _multi_indices(self.d, order):
-            T = A
-            for axis in range(self.d - 1, -1, -1):
-                T = T @ (self.kvec[axis] ** beta[axis])
-            out[beta] = SAFE * T * (1.0 + _gamma_f(self._L_guess(A)))
-        return out
+        """``{beta: (m,) array}`` of :math:`\\sum_\\alpha A_\\alpha \\prod_m k_{\\alpha_m}^{\\beta_m}`, :math:`|\\beta| \\le` order.
+
+        Contracted one axis at a time (last first), sharing the partial sums
+        of the multi-indices with a common tail.
+        """
+        parts: dict[tuple[int, ...], np.ndarray] = {(): A}
+        for axis in range(self.d - 1, -1, -1):
+            new: dict[tuple[int, ...], np.ndarray] = {}
+            for beta, T in parts.items():
+                for o in range(order + 1 - sum(beta)):
+                    new[(o,) + beta] = T @ (self.kvec[axis] ** o)
+            parts = new
+        scale = SAFE * (1.0 + _gamma_f(self._L_guess(A)))
+        return {beta: scale * T for beta, T in parts.items()}
 
     def _L_guess(self, A: np.ndarray) -> int:
         return int(np.prod(A.shape[1:])) + 4
@@ -1209,7 +1434,13 @@ class TrigPolynomial:
         return AffineForm(c, g, SAFE * SAFE * e + TINY, share)
 
     def values(self, q: np.ndarray) -> np.ndarray:
-        """Float values at configurations ``(N, d)`` (for checks)."""
+        """Float values at configurations (for checks).
+
+        Parameters
+        ----------
+        q
+            ``(N, d)`` values of the variables :attr:`dims`.
+        """
         return self._contract(q, 0)[(0,) * self.d]
 
 
