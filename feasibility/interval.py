@@ -1076,7 +1076,8 @@ _KTRIG_CACHE: dict[tuple[float, int], np.ndarray] = {}
 def _trig_harmonics(values: np.ndarray, K: int) -> np.ndarray:
     """``(N, 2K+1)`` basis ``[1, cos x, sin x, ..., cos Kx, sin Kx]`` at float ``values``.
 
-    Entries are Arb midpoints: within :math:`2^{-51}` of the exact values.
+    Entries are Arb midpoints: within :math:`2^{-53} + 2^{-53}` (ball radius and
+    rounding of the midpoint) of the exact values.
     """
     uniq, inv_idx = np.unique(values, return_inverse=True)
     table = np.empty((uniq.size, 2 * K + 1))
@@ -1087,6 +1088,8 @@ def _trig_harmonics(values: np.ndarray, K: int) -> np.ndarray:
             ax = flint.arb(x)
             for k in range(1, K + 1):
                 s, c = (ax * k).sin_cos()
+                if not (float(s.rad()) <= _U and float(c.rad()) <= _U):
+                    raise RuntimeError("Arb precision too low for the harmonic table; keep flint.ctx.prec >= 53")
                 row += [float(c.mid()), float(s.mid())]
             hit = np.array(row)
             if len(_KTRIG_CACHE) > _TRIG_CACHE_MAX:
@@ -1235,8 +1238,9 @@ class TrigPolynomial:
         self.kvec = [np.array([0.0] + [float(k) for k in range(1, Km + 1) for _ in (0, 1)]) for Km in K]
         self._mag_cache: dict[tuple[int, ...], np.ndarray] | None = None
         self._rad_cache: dict[tuple[int, ...], np.ndarray] | None = None
-        # float operations along one contraction path (sums, products, basis errors)
-        self._L = sum(len(k) + 3 for k in self.kvec) + 4 * d + 8
+        # float operations along one contraction path: a sum of at most all the
+        # terms (whatever the summation order), d products per term, basis errors
+        self._L = int(np.prod([len(k) for k in self.kvec])) + 6 * d + 8
 
     @property
     def _mag_moments(self) -> dict[tuple[int, ...], np.ndarray]:
