@@ -1076,8 +1076,9 @@ _KTRIG_CACHE: dict[tuple[float, int], np.ndarray] = {}
 def _trig_harmonics(values: np.ndarray, K: int) -> np.ndarray:
     """``(N, 2K+1)`` basis ``[1, cos x, sin x, ..., cos Kx, sin Kx]`` at float ``values``.
 
-    Entries are Arb midpoints: within :math:`2^{-53} + 2^{-53}` (ball radius and
-    rounding of the midpoint) of the exact values.
+    Entries are midpoints of Arb balls computed at 113 bits, rounded to
+    floats: within :math:`2^{-53}` (ball radius, checked) plus half an ulp
+    of the exact values, so within :math:`2^{-52}`.
     """
     uniq, inv_idx = np.unique(values, return_inverse=True)
     table = np.empty((uniq.size, 2 * K + 1))
@@ -1085,12 +1086,13 @@ def _trig_harmonics(values: np.ndarray, K: int) -> np.ndarray:
         hit = _KTRIG_CACHE.get((x, K))
         if hit is None:
             row = [1.0]
-            ax = flint.arb(x)
-            for k in range(1, K + 1):
-                s, c = (ax * k).sin_cos()
-                if not (float(s.rad()) <= _U and float(c.rad()) <= _U):
-                    raise RuntimeError("Arb precision too low for the harmonic table; keep flint.ctx.prec >= 53")
-                row += [float(c.mid()), float(s.mid())]
+            with flint.ctx.workprec(max(flint.ctx.prec, 113)):
+                ax = flint.arb(x)
+                for k in range(1, K + 1):
+                    s, c = (ax * k).sin_cos()
+                    if not (float(s.rad()) <= _U and float(c.rad()) <= _U):
+                        raise RuntimeError("Arb ball of a harmonic wider than 2**-53")  # pragma: no cover
+                    row += [float(c.mid()), float(s.mid())]
             hit = np.array(row)
             if len(_KTRIG_CACHE) > _TRIG_CACHE_MAX:
                 _KTRIG_CACHE.clear()
