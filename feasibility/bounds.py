@@ -383,7 +383,7 @@ def compute_bounds(
     settings: BoundSettings | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> DynamicsBounds:
-    """Compute M̄, M_, m̄, m_, C̄, Ḡ and F̄ over a constraint box.
+    """Compute the bounds :math:`\\overline M, \\underline M, \\overline m, \\underline m, \\overline C, \\overline G, \\overline F` over a constraint box.
 
     Parameters
     ----------

@@ -85,7 +85,12 @@ def robot_and_box(args: argparse.Namespace, config: dict[str, Any]) -> tuple[Rob
     """
     rcfg = config.get("robot", {})
     name = args.robot or rcfg.get("name")
-    urdf = args.urdf or (Path(rcfg["urdf"]) if "urdf" in rcfg else None)
+    urdf = args.urdf
+    if urdf is None and "urdf" in rcfg:
+        # a relative path in a config file is relative to that file's folder
+        urdf = Path(rcfg["urdf"])
+        if not urdf.is_absolute() and args.config is not None:
+            urdf = Path(args.config).resolve().parent / urdf
     if name and urdf:
         raise InputError("--robot/--urdf", (name, str(urdf)), "give one of them, not both")
     if urdf is not None:

@@ -117,7 +117,10 @@ def exporter_key() -> str:
     h = hashlib.sha256()
     h.update(SOURCE.read_bytes())
     h.update(_versions().encode())
-    h.update(" ".join(_compile_command(Path("out"))).encode())
+    # the source enters by content, not by path, so checkouts of the same source share the build;
+    # the include and library folders stay in the key because the binary links against them (rpath)
+    cmd = [part for part in _compile_command(Path("out")) if part != str(SOURCE)]
+    h.update(" ".join(cmd).encode())
     return h.hexdigest()[:16]
 
 

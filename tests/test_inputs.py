@@ -155,3 +155,20 @@ def test_cli_json_schema() -> None:
     for name in ("M_max", "M_min", "m_max", "m_min", "C_max", "G_max", "F_max"):
         assert {"value", "q", "method"} <= set(data["bounds"][name])
     assert data["bounds"]["m_max"]["value"] == pytest.approx(1 / data["bounds"]["M_min"]["value"])
+
+
+def test_config_urdf_relative_to_config_file(tmp_path: Path) -> None:
+    import argparse
+
+    from feasibility.cli import add_robot_arguments, load_config, robot_and_box
+
+    sub = tmp_path / "cfg"
+    sub.mkdir()
+    (sub / "arm.urdf").write_text(ARM.format(jtype="revolute", effort=5))
+    (sub / "run.toml").write_text('[robot]\nurdf = "arm.urdf"\n[box]\nu = 3.0\n')
+    parser = argparse.ArgumentParser()
+    add_robot_arguments(parser)
+    args = parser.parse_args(["--config", str(sub / "run.toml")])
+    robot, box = robot_and_box(args, load_config(args.config))
+    assert robot.urdf_path == (sub / "arm.urdf").resolve()
+    assert box.u_max[0] == 3.0 and box.theta_max[0] == 1.0
