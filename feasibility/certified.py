@@ -150,10 +150,17 @@ class CertifiedBound:
         return self.enclosure[0] <= value <= self.enclosure[1]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready ``{"enclosure": [lo, hi], "gap", "certified", "boxes", "time_s", ...}``."""
+        """JSON-ready ``{"enclosure": [lo, hi], "gap", "certified", "boxes", "time_s", ...}``.
+
+        A non-finite end or gap (no bound) is ``None`` (JSON ``null``).
+        """
+
+        def num(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
         return {
-            "enclosure": [self.enclosure[0], self.enclosure[1]],
-            "gap": self.gap,
+            "enclosure": [num(self.enclosure[0]), num(self.enclosure[1])],
+            "gap": num(self.gap),
             "certified": self.certified,
             "converged": self.converged,
             "boxes": self.boxes,

@@ -7,6 +7,7 @@ eigenvalues, and dense seeded sampling of the three 7- and 6-joint arms.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 import warnings
@@ -237,6 +238,10 @@ def test_result_dictionary_and_text() -> None:
     assert d["enclosure"][0] <= d["enclosure"][1]
     text = format_certified(res)
     assert "G_max" in text and "F_max" in text
+    # no bound: JSON null instead of inf (the CLI writes strict JSON)
+    loose = CertifiedBound("m_max", "sup", (1.0, math.inf), math.inf, False, False, 1, 0.1)
+    assert loose.to_dict()["enclosure"] == [1.0, None] and loose.to_dict()["gap"] is None
+    json.dumps(loose.to_dict(), allow_nan=False)
     assert isinstance(res["F_max"], CertifiedBound)
 
 
