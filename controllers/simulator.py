@@ -26,7 +26,11 @@ closed loop's Jacobian at the initial state: the fastest mode, typically
 :math:`M\\dot\\chi \\approx -(4\\varrho/\\varpi)\\chi`. :math:`h\\rho = 1` lies
 well inside RK4's stability region (which reaches :math:`h|\\lambda| \\approx 2.8`
 on both axes) and resolves the mode (one-step error of
-:math:`e^{-1}` about 2 %).
+:math:`e^{-1}` about 2 %). The rule sees the loop at :math:`\\chi = 0` only;
+near the barrier the gain :math:`\\varrho/(\\varpi - \\|\\chi\\|)` stiffens it
+much further, and a run that comes close to the barrier needs a finer step
+(pass ``dt_s``; :func:`feasibility.verification.step_converged_batch` halves
+the step until the verdicts stop changing).
 
 **Events and stopping.** The barrier :math:`\\|\\chi\\| < \\varpi` is checked at
 every RK4 stage; where it fails the gain :math:`K(t)` would change sign, so the
@@ -681,6 +685,9 @@ class Simulator:
             cols = np.flatnonzero((k % stride == 0) | (k == n_samples))
             rec.append(XAn[:, cols].T)
             if XAn[stop_row, -1] > 0.5:
+                # the frozen state holds the stop time and the accumulators; keep it
+                # even if the stride skipped it (the result reads its events from it)
+                rec.append(XAn[:, -1:].T)
                 break
         wall = time.perf_counter() - start
         REC = np.vstack([rec[0].reshape(1, -1)] + rec[1:])

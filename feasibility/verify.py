@@ -5,13 +5,16 @@ Usage::
     python -m feasibility.verify --list
     python -m feasibility.verify --scenario r2-sinusoid [--json] [--out DIR]
     python -m feasibility.verify --robot r2 --T 1.7 [--samples 200] [--inside 20] [--json]
-                                 [--Kp 2400 1000] [--varrho 8] [--varpi 2] [--falsify 40] [--out DIR]
+                                 [--Kp 2400 1000] [--varrho 8] [--varpi 2] [--falsify 40]
+                                 [--reference-speed] [--step-halvings 3] [--out DIR]
 
 ``--scenario`` simulates one of :data:`feasibility.scenarios.SCENARIOS` and
 prints its steady-state metrics beside the paper's with a verdict.
 ``--robot/--T`` samples initial states on the boundary (and inside) of
 :math:`\\mathcal S(T;u^*)`, tracks the set-point and checks Theorem 2 (see
-:mod:`feasibility.verification`). ``--out`` writes ``result.json`` and plots.
+:mod:`feasibility.verification`); ``--reference-speed`` verifies the
+toolkit's reading of the set instead of the printed one. ``--out`` writes
+``result.json``, ``summary.txt`` (the printed summary) and plots.
 """
 
 from __future__ import annotations
@@ -117,43 +120,69 @@ def _verify(args: argparse.Namespace) -> int:
     gains = default_gains(args.robot, args.T, **over)
     res = verify_viable_set(args.robot, args.T, samples=args.samples, inside=args.inside, seed=args.seed,
                             margin_s=args.margin, gains=gains, box_name=args.box, falsify_evals=args.falsify,
+                            reference_speed=args.reference_speed, step_halvings=args.step_halvings,
                             progress=(lambda m: None) if args.json else (lambda m: print(f"... {m}", file=sys.stderr)))
     d = _jsonable(res.to_dict())
+    text = _verification_text(args, res, d)
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         (out / "result.json").write_text(json.dumps(d, indent=1))
+        (out / "summary.txt").write_text(text + "\n")
         from controllers.plotting import plot_batch_errors
 
         fig = plot_batch_errors(res.batch, res.epsilon, np.array(res.viable_set["q_star"]),
                                 title=f"{args.robot}, T = {args.T} s: {res.passed}/{res.samples} passed")
         fig.savefig(out / "errors_vs_offset.png", dpi=110)
-        from .scenarios import DEG  # noqa: F401  (keeps the import graph explicit)
-        from controllers import FourierReference, ABFController, Simulator  # noqa: F401
-
-        w = res.worst
-        from .verification import _simulator, build_viable_set  # noqa: F401
     if args.json:
         print(json.dumps(d, indent=1))
         return 0
-    print(f"{args.robot}, T = {args.T} s: {res.passed} of {res.samples} runs passed every check")
+    print(text)
+    return 0
+
+
+def _verification_text(args: argparse.Namespace, res, d: dict[str, Any]) -> str:
+    lines = []
+    which = "the toolkit's reading with reference-speed rows" if args.reference_speed else "the printed set"
+    lines.append(f"{args.robot}, T = {args.T} s ({which}): {res.passed} of {res.samples} runs passed every check")
     for k, c in d["checks"].items():
-        print(f"  {k:10s} {c['passed']:5d}/{res.samples}  ({100 * c['fraction']:.1f} %)  {c['definition']}")
+        lines.append(f"  {k:10s} {c['passed']:5d}/{res.samples}  ({100 * c['fraction']:.1f} %)  {c['definition']}")
     a = d["achieved"]
-    print(f"  epsilon (Theorem 2) = {res.epsilon:.6g}; varpi/Kp_min = {res.e_bound_rad:.4g} rad, "
-          f"varpi(1+Kp_max/Kp_min) = {res.edot_bound_rad_s:.4g} rad/s")
-    print(f"  achieved: max ||e|| at T = {a['max_norm_e_at_T_rad']:.4g} rad, after T = {a['max_norm_e_after_T_rad']:.4g} rad; "
-          f"max ||e_dot|| at T = {a['max_norm_edot_at_T_rad_s']:.4g}, after T = {a['max_norm_edot_after_T_rad_s']:.4g} rad/s")
-    print(f"  tightest epsilon the runs support: {a['tightest_epsilon_supported']:.4g}")
+
+    def g(x: Any) -> str:
+        return "n/a" if x is None else f"{x:.4g}"
+
+    lines.append(f"  epsilon (Theorem 2) = {res.epsilon:.6g}; varpi/Kp_min = {res.e_bound_rad:.4g} rad, "
+                 f"varpi(1+Kp_max/Kp_min) = {res.edot_bound_rad_s:.4g} rad/s")
+    lines.append(f"  achieved ({a['completed_runs']} completed runs): max ||e|| at T = {g(a['max_norm_e_at_T_rad'])} rad, "
+                 f"after T = {g(a['max_norm_e_after_T_rad'])} rad; max ||e_dot|| at T = "
+                 f"{g(a['max_norm_edot_at_T_rad_s'])}, after T = {g(a['max_norm_edot_after_T_rad_s'])} rad/s")
+    lines.append(f"  tightest epsilon the runs support: {g(a['tightest_epsilon_supported'])} "
+                 f"({g(a['tightest_epsilon_over_theorem_2_epsilon'])} x Theorem 2's epsilon = {res.epsilon:.6g}); "
+                 f"over the runs that passed every check: {g(a['tightest_epsilon_supported_by_passing_runs'])}")
     w = d["worst"]
-    print(f"  worst run #{w['index']} ({w['kind']}): failed {w['failed_checks']}, ||[e,e_dot]||/epsilon = {w['ratio_to_epsilon']:.3g}, "
-          f"q0 = {_fmt(w['q0_rad'])}")
-    for line in d["diagnosis"]:
-        print(f"  - {line}")
+    lines.append(f"  worst run #{w['index']} ({w['kind']}): failed {w['failed_checks']}, stop {w['stop_reason']}, "
+                 f"q0 = {_fmt(w['q0_rad'])}")
+    st = d["settings"]["step_convergence"]
+    lv = ", ".join(f"{x['dt_s']:.4g} s ({x['runs']} runs" + ("" if x["changed"] is None else f", {x['changed']} changed")
+                   + ")" for x in st["levels"])
+    lines.append(f"  step convergence: {lv}; verdicts taken at each run's finest step"
+                 + (f"; still changing: {st['unconverged_runs']}" if st["unconverged_runs"] else ""))
+    lines.append("  failure classes (cause: theory / bounds / implementation / not determined):")
+    for name, c in d["failure_classes"].items():
+        lines.append(f"  - [{c['cause']}] {name} ({c['runs']} runs: {c['boundary']} boundary, {c['inside']} inside): "
+                     f"{c['statement']}")
     if d.get("falsification"):
         f = d["falsification"]
-        print(f"  falsification ({f['evaluations']} runs): worst score {f['worst_score']}, violates: {f['violates']}")
-    return 0
+        lines.append(f"  falsification ({f['evaluations']} runs, {f['scored']} scored): worst score "
+                     f"{g(f['worst_score'])}, violates Theorem 2: {f['violates']}"
+                     + (f"; errors: {f['errors']}" if f["errors"] else ""))
+        if f.get("worst"):
+            fw = f["worst"]
+            lines.append(f"    worst start q0 = {_fmt(fw['q0_rad'])}: completed {fw['completed']}, t_stop "
+                         f"{fw['t_stop_s']:.4g} s, max_(t>=T) ||[e,e_dot]|| = {g(fw['max_norm_x_after_T'])}, "
+                         f"min barrier margin {fw['min_barrier_margin_rad_s']:.4g} rad/s")
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -175,6 +204,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--gamma", type=float)
     p.add_argument("--alpha", type=float)
     p.add_argument("--falsify", type=int, default=0, help="simulations of the falsification search (default 0: off)")
+    p.add_argument("--reference-speed", action="store_true",
+                   help="verify the toolkit's reading of the set with reference-speed rows instead of the printed set")
+    p.add_argument("--step-halvings", type=int, default=3,
+                   help="largest number of step halvings of the step-convergence check (default 3; 0: off)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--out", help="directory for result.json and plots")
     p.add_argument("-v", "--verbose", action="store_true")

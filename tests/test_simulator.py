@@ -248,6 +248,17 @@ def test_barrier_violation_stops_the_run(oracle):
     assert py.event("barrier_violation").t_s == pytest.approx(ev.t_s, abs=1e-12)
 
 
+def test_a_stop_is_reported_when_the_stride_skips_it(oracle):
+    # same run as above with one record per 500 samples: the stop at about 0.1 s falls between records
+    ctrl, q0, v0 = r2_setup(u_max=2.0)
+    sim = Simulator(oracle, ctrl, Disturbance.cao_r2(), compiled=False)
+    dense = sim.run(q0, v0, 1.0)
+    sparse = sim.run(q0, v0, 1.0, record_every=500)
+    assert not sparse.completed
+    assert sparse.event("barrier_violation").t_s == pytest.approx(dense.event("barrier_violation").t_s, abs=1e-12)
+    assert math.isnan(sparse.metrics.max_norm_x) == math.isnan(dense.metrics.max_norm_x)
+
+
 def test_literal_and_closed_form_laws_agree_while_the_slack_lasts(oracle):
     ctrl_c, q0, v0 = r2_setup(Kp=[60.0, 18.0])
     ctrl_l, _, _ = r2_setup("literal", Kp=[60.0, 18.0])
