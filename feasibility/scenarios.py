@@ -121,19 +121,29 @@ def _ik_path(model, path: TricuspidPath, q_center: np.ndarray, samples: int) -> 
     P = path.position(t)
     Q = np.zeros((samples, model.nq))
     q = q_center.copy()
+    eye6, eye_n = 1e-10 * np.eye(6), np.eye(model.nv)
     worst = 0.0
     for k in range(samples):
         target = pin.SE3(R0, P[k])
+        prev_err = prev_null = math.inf
         for it in range(200):
             pin.framesForwardKinematics(model, data, q)
             err = pin.log6(data.oMf[fid].actInv(target)).vector
             J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
-            Jp = J.T @ np.linalg.inv(J @ J.T + 1e-10 * np.eye(6))
+            Jp = J.T @ np.linalg.inv(J @ J.T + eye6)
             # redundancy (iiwa14): pull towards q_center in the null space, so the
             # solution is a function of the path point and the reference is periodic
-            null = (np.eye(model.nv) - Jp @ J) @ (q_center - q)
-            if np.linalg.norm(err) < 1e-12 and np.linalg.norm(null) < 1e-10:
+            null = (eye_n - Jp @ J) @ (q_center - q)
+            n_err, n_null = float(np.linalg.norm(err)), float(np.linalg.norm(null))
+            if n_err < 1e-12 and n_null < 1e-10:
                 break
+            # both the pose error and the null-space pull shrink geometrically until they
+            # reach a floor set by rounding and the damping (1e-10 to 1e-9); stop there
+            stalled_err = n_err > 0.9 * prev_err
+            stalled_null = n_null < 1e-10 or n_null > 0.9 * prev_null
+            if n_err < 1e-9 and stalled_err and stalled_null:
+                break
+            prev_err, prev_null = n_err, n_null
             q = q + Jp @ err + 0.5 * null
         worst = max(worst, float(np.linalg.norm(err)))
         Q[k] = q
