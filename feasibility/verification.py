@@ -37,8 +37,8 @@ import numpy as np
 from .errors import InputError
 
 __all__ = [
-    "VerificationResult", "ReferenceDemand", "default_gains", "reference_demand", "verify_viable_set", "falsify",
-    "CHECKS", "CAUSES",
+    "VerificationResult", "ReferenceDemand", "default_gains", "reference_demand", "step_converged_batch",
+    "verify_viable_set", "falsify", "build_viable_set", "CHECKS", "CAUSES",
 ]
 
 log = logging.getLogger(__name__)
