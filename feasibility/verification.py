@@ -336,9 +336,10 @@ def reference_demand(dyn, box, q_star, Q0: np.ndarray, V0: np.ndarray, T_s: floa
 
 
 def verify_viable_set(
-    robot_name: str,
+    robot_name: "str | Any",
     T_s: float,
     *,
+    box: Any = None,
     samples: int = 200,
     inside: int = 20,
     seed: int = 0,
@@ -359,9 +360,11 @@ def verify_viable_set(
     Parameters
     ----------
     robot_name
-        Built-in robot name.
+        Built-in robot name, or a :class:`feasibility.robot.Robot` (e.g. from a user URDF).
     T_s
         Prescribed time [s].
+    box
+        Constraint box (:class:`feasibility.box.ConstraintBox`); overrides ``box_name``.
     samples
         Number of boundary points (position slice at :math:`\\dot q = 0`).
     inside
@@ -400,8 +403,9 @@ def verify_viable_set(
     from .robot import Robot
 
     say = progress or (lambda msg: log.info(msg))
-    robot = Robot.from_name(robot_name)
-    box = robot.box(box_name)
+    robot = robot_name if isinstance(robot_name, Robot) else Robot.from_name(robot_name)
+    robot_name = robot.name
+    box = robot.box(box_name) if box is None else box
     say(f"bounds and viable set of {robot_name} at T = {T_s} s")
     vs, dyn = build_viable_set(robot, box, T_s, q_star=q_star, sigma=sigma, bound_settings=bound_settings,
                                reference_speed=reference_speed, progress=say)

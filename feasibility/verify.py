@@ -29,7 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FeasibilityError
+from .cli import add_robot_arguments
+from .errors import InputError
 
 log = logging.getLogger(__name__)
 
@@ -117,9 +118,13 @@ def _verify(args: argparse.Namespace) -> int:
     for k in ("varrho", "varpi", "gamma", "alpha"):
         if getattr(args, k) is not None:
             over[k] = getattr(args, k)
-    gains = default_gains(args.robot, args.T, **over)
-    res = verify_viable_set(args.robot, args.T, samples=args.samples, inside=args.inside, seed=args.seed,
-                            margin_s=args.margin, gains=gains, box_name=args.box, falsify_evals=args.falsify,
+    from .cli import load_config, robot_and_box
+
+    robot, box = robot_and_box(args, load_config(args.config))
+    args.robot = robot.name
+    gains = default_gains(robot.name if robot.is_builtin else "", args.T, **over)
+    res = verify_viable_set(robot, args.T, box=box, samples=args.samples, inside=args.inside, seed=args.seed,
+                            margin_s=args.margin, gains=gains, falsify_evals=args.falsify,
                             reference_speed=args.reference_speed, step_halvings=args.step_halvings,
                             progress=(lambda m: None) if args.json else (lambda m: print(f"... {m}", file=sys.stderr)))
     d = _jsonable(res.to_dict())
@@ -191,13 +196,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--list", action="store_true", help="list the scenarios")
     p.add_argument("--scenario", help="run one scenario")
     p.add_argument("--t-final", type=float, default=None, help="override a scenario's run length [s]")
-    p.add_argument("--robot", help="verify the viable set of this robot")
+    add_robot_arguments(p)
     p.add_argument("--T", type=float, help="prescribed time [s]")
     p.add_argument("--samples", type=int, default=200, help="boundary samples (default 200)")
     p.add_argument("--inside", type=int, default=20, help="samples inside the set (default 20)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--margin", type=float, default=2.0, help="simulated time after T [s] (default 2)")
-    p.add_argument("--box", default=None, help="constraint box name (default: the robot's)")
     p.add_argument("--Kp", type=float, nargs="+", help="diagonal of Kp (default: the paper's gains of that robot)")
     p.add_argument("--varrho", type=float)
     p.add_argument("--varpi", type=float)
@@ -210,28 +214,25 @@ def main(argv: list[str] | None = None) -> int:
                    help="largest number of step halvings of the step-convergence check (default 3; 0: off)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--out", help="directory for result.json and plots")
-    p.add_argument("-v", "--verbose", action="store_true")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING)
-    try:
-        if args.list:
-            from .scenarios import SCENARIOS
+    if args.list:
+        from .scenarios import SCENARIOS
 
-            for name, s in SCENARIOS.items():
-                print(f"{name:30s} {s.robot:8s} T = {s.T_s:g} s, {s.t_final_s:g} s run; {s.section}")
-            return 0
-        if args.scenario:
-            return _scenario(args)
-        if args.robot:
-            if args.T is None:
-                p.error("--robot needs --T")
-            return _verify(args)
-        p.print_help()
-        return 2
-    except FeasibilityError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+        for name, s in SCENARIOS.items():
+            print(f"{name:30s} {s.robot:8s} T = {s.T_s:g} s, {s.t_final_s:g} s run; {s.section}")
+        return 0
+    if args.scenario:
+        return _scenario(args)
+    if args.robot or args.urdf or args.config:
+        if args.T is None:
+            raise InputError("--T", None, "verifying a viable set needs a prescribed time, e.g. --T 1.7")
+        return _verify(args)
+    p.print_help()
+    return 2
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from .cli import run_cli
+
+    sys.exit(run_cli(main))

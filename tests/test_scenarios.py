@@ -80,5 +80,8 @@ def test_cli_list_and_scenario_json(capsys):
 
 
 def test_unknown_scenario_is_an_error(capsys):
-    assert main(["--scenario", "nope"]) == 1
+    # through the same wrapper as ``python -m feasibility.verify``: one line, exit status 2
+    from feasibility.cli import run_cli
+
+    assert run_cli(main, ["--scenario", "nope"]) == 2
     assert "unknown scenario" in capsys.readouterr().err

@@ -117,3 +117,17 @@ def test_cli_json_has_the_documented_keys(capsys):
     for key in ("samples", "passed", "failed", "checks", "worst"):
         assert key in d
     assert d["samples"] == 3
+
+
+def test_verify_cli_bad_input_one_line():
+    # the verify command shares the robot/box options and the one-line error convention
+    import subprocess
+    import sys
+
+    for args, needle in ((["--robot", "r2"], "--T"), (["--robot", "r2", "--T", "-1"], "T_s"),
+                         (["--robot", "nope", "--T", "1"], "unknown robot")):
+        proc = subprocess.run([sys.executable, "-m", "feasibility.verify", *args], capture_output=True, text=True)
+        assert proc.returncode == 2, proc.stderr
+        assert "Traceback" not in proc.stderr
+        errors = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
+        assert len(errors) == 1 and needle in errors[0]
