@@ -86,6 +86,7 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from feasibility._arrays import readonly as _ro
 from feasibility.box import ConstraintBox
 from feasibility.errors import ControllerError, SimulationError
 
@@ -199,12 +200,6 @@ def tbg_values_sx(t: ca.SX, t0: ca.SX, T: ca.SX) -> tuple[ca.SX, ...]:
         _horner(_P2dd, s) / T,
     )
     return tuple(ca.if_else(active, v, 0.0) for v in vals)
-
-
-def _ro(x: np.ndarray) -> np.ndarray:
-    arr = np.array(x, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)

@@ -23,15 +23,10 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
+from feasibility._arrays import readonly as _ro
 from feasibility.errors import InputError
 
 __all__ = ["FourierReference"]
-
-
-def _ro(x: np.ndarray) -> np.ndarray:
-    arr = np.array(x, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from feasibility._arrays import readonly as _ro
+
 __all__ = ["Event", "Metrics", "SimulationResult", "BatchResult", "EVENT_KINDS"]
 
 #: Event kinds, and whether each one ends the run.
@@ -22,10 +24,6 @@ EVENT_KINDS: dict[str, tuple[bool, str]] = {
 }
 
 
-def _ro(x: Any) -> np.ndarray:
-    arr = np.array(x, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)

@@ -31,13 +31,14 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import casadi as ca
 import numpy as np
 from scipy.stats import qmc
 
+from ._arrays import readonly_vector as _ro
 from .box import ConstraintBox
 from .dynamics import Dynamics
 
@@ -46,14 +47,6 @@ __all__ = ["BoundResult", "DynamicsBounds", "BoundSettings", "compute_bounds"]
 log = logging.getLogger(__name__)
 
 LOCAL_OPTIMUM = "local optimum (IPOPT multi-start from seeded Sobol samples)"
-
-
-def _ro(x: Any) -> np.ndarray | None:
-    if x is None:
-        return None
-    arr = np.array(x, dtype=float).reshape(-1)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)
@@ -442,7 +435,13 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m feasibility.bounds --robot NAME [--box NAME] [--json]``."""
     import argparse
 
-    from .cli import add_robot_arguments, dump_json, load_config, progress_printer, robot_and_box
+    from .cli import (
+        add_robot_arguments,
+        dump_json,
+        load_config,
+        progress_printer,
+        robot_and_box,
+    )
 
     parser = argparse.ArgumentParser(prog="python -m feasibility.bounds", description=__doc__.split("\n")[0])
     add_robot_arguments(parser)

@@ -54,8 +54,18 @@ from typing import Any, Callable
 import casadi as ca
 import numpy as np
 
+from ._arrays import readonly_vector as _ro
 from .box import ConstraintBox
-from .interval import SAFE, TINY, AffineForm, IntervalFunction, TrigPolynomial, down, trig_degrees, up
+from .interval import (
+    SAFE,
+    TINY,
+    AffineForm,
+    IntervalFunction,
+    TrigPolynomial,
+    down,
+    trig_degrees,
+    up,
+)
 
 __all__ = ["CertifiedBound", "certify_bounds", "format_certified", "CertifySettings", "eig_bounds", "extreme_eig_perturbed"]
 
@@ -63,14 +73,6 @@ log = logging.getLogger(__name__)
 
 _U = 2.0**-53
 NAMES = ("M_max", "M_min", "m_max", "m_min", "C_max", "G_max", "F_max")
-
-
-def _ro(x: Any) -> np.ndarray | None:
-    if x is None:
-        return None
-    arr = np.array(x, dtype=float).reshape(-1)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)
@@ -327,7 +329,6 @@ def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_nor
     disc_o = np.max(lo_ + grow * (rest_o + col_t / sig) + 4.0 * _U * np.abs(lo_), axis=-1)
     best = np.min(np.maximum(disc_t, disc_o), axis=0)
     return up(up(best))
-
 
 
 def _sym_majorant_norm(E: np.ndarray) -> np.ndarray:

@@ -31,6 +31,7 @@ from typing import Any, Literal, Sequence
 import numpy as np
 from scipy.optimize import brentq
 
+from ._arrays import readonly as _readonly
 from .box import ConstraintBox
 from .errors import InfeasibleError, InputError
 from .tbg import TBGConstants, _check_T, tbg_constants
@@ -1239,12 +1240,6 @@ def smallest_T(bounds: SystemBounds, box: ConstraintBox, offset_rad: float, *, q
     limited_by = max(candidates, key=candidates.get)
     return TimeResult(offset_rad=r, qdot0_norm=v, T_s=candidates[limited_by], sigma=s, limited_by=limited_by,
                       how="fixed sigma; closed form (quadratic in 1/T)")
-
-
-def _readonly(x: Any) -> np.ndarray:
-    a = np.array(x, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ._arrays import readonly as _readonly
 from .box import PAPER_BOXES, ConstraintBox, paper_box
 from .errors import BoxError, RobotModelError
 
@@ -38,12 +39,6 @@ _SUPPORTED_JOINTS = {
     "JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
     "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned",
 }
-
-
-def _readonly(x: np.ndarray) -> np.ndarray:
-    arr = np.array(x, dtype=float)
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)

@@ -46,6 +46,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ._arrays import readonly as _readonly
 from .errors import InputError
 
 __all__ = [
@@ -219,12 +220,6 @@ def h2_ddot(t: Any, T_s: float, t0_s: float = 0.0):
         Initial time :math:`t_0` [s].
     """
     return _evaluate(_P2, 2, -1, t, T_s, t0_s)
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)

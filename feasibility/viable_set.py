@@ -59,8 +59,10 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ._arrays import readonly as _ro
 from .box import ConstraintBox
 from .conditions import (
+    Lemma1Result,
     RadiusResult,
     SigmaChoice,
     SigmaRange,
@@ -71,7 +73,6 @@ from .conditions import (
     reference_point,
     sigma_range,
     u_star,
-    Lemma1Result,
 )
 from .errors import FeasibilityError, InfeasibleError, InputError
 from .tbg import TBGConstants, tbg_constants
@@ -89,12 +90,6 @@ INEQUALITIES = (
     "norm inequality (eq. ptcuel_analytical_viable_set)",
     "reference speed (k2/T |q - q*| + |qdot| <= nu)",
 )
-
-
-def _ro(x: Any) -> np.ndarray:
-    a = np.array(x, dtype=float)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True)
