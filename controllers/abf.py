@@ -14,7 +14,7 @@ of the TBG-shaped errors :math:`\\varepsilon = e - e^d`,
     \\Gamma &= 4\\max\\{1, \\|\\varepsilon\\|, \\|\\dot\\varepsilon\\|,
               \\|\\varepsilon\\|\\|\\dot\\varepsilon\\|\\}, \\qquad
     u = \\Pi(\\tau)\\tau = \\mathrm{clip}(\\tau, u^-, u^+)
-    \\quad (\\text{eq. ptcuel\\_SaturationFunction}).
+    \\quad (\\text{eq. ptcuel_SaturationFunction}).
 
 Because :math:`K(t)\\chi/\\|\\chi\\| = \\varrho\\chi/(\\varpi - \\|\\chi\\|)`, the
 law is evaluated in that form, which is smooth at :math:`\\chi = 0` (where the
@@ -140,7 +140,7 @@ def tbg_values(t_s: float, t0_s: float, T_s: float) -> tuple[float, float, float
 
         h_1 = 1 - 10 s^3 + 15 s^4 - 6 s^5, \\qquad
         h_2 = T\\,(s - 6 s^3 + 8 s^4 - 3 s^5)
-        \\qquad \\text{(eqs. ptcuel\\_tbg\\_h1, ptcuel\\_tbg\\_h2)}.
+        \\qquad \\text{(eqs. ptcuel_tbg_h1, ptcuel_tbg_h2)}.
 
     Parameters
     ----------

@@ -239,7 +239,7 @@ class ReferenceDemand:
     .. math::
 
         \\tau^d = M(q^d)\\ddot q^d + C(q^d, \\dot q^d)\\dot q^d + G(q^d) + F(\\dot q^d)
-        \\qquad \\text{(eq. ptcuel\\_eom, } d = 0\\text{)}.
+        \\qquad \\text{(eq. ptcuel_eom, } d = 0\\text{)}.
 
     A ratio above 1 means that even exact tracking of the reference leaves the
     velocity box (``speed_ratio``) or needs an input outside the input box

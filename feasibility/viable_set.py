@@ -5,7 +5,7 @@
     \\mathcal S(T;u^*) = \\Big\\{(q, \\dot q)\\in\\mathcal C_4 :
     \\frac{k_3}{T^2}\\lVert q - q^*\\rVert + \\frac{k_4}{T}\\lVert\\dot q\\rVert
     \\le \\frac{1}{\\bar M}(u^* - \\eta)\\Big\\}
-    \\qquad \\text{(eq. ptcuel\\_analytical\\_viable\\_set)}
+    \\qquad \\text{(eq. ptcuel_analytical_viable_set)}
 
 with :math:`\\mathcal C_4` the higher-order CBF set of eqs.
 ``ptcuel_higher_order_set`` and ``ptcuel_higher_order`` with
