@@ -167,7 +167,7 @@ def build_exporter(force: bool = False) -> Path:
             return target
         cmd = _compile_command(target.with_suffix(".tmp"))
         msg = "building the Pinocchio-casadi exporter (one-off, about 3 minutes)"
-        log.warning(msg)
+        log.info(msg)
         print(f"[feasibility] {msg} ...", file=sys.stderr, flush=True)
         start = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)
