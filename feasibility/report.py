@@ -38,6 +38,10 @@ __all__ = ["FeasibilityReport", "TPoint", "build_report", "render", "write_outpu
 
 FORMATS = ("text", "markdown", "json", "latex", "csv")
 
+# Table II's quantities and their labels in text/markdown and in LaTeX.
+_TABLE2_LABELS = {"radius_deg": "radius [deg]", "u_min_Nm": "u_min [N m]", "d_bar_Nm": "d̄ [N m]"}
+_TABLE2_LATEX = {"radius_deg": "radius [deg]", "u_min_Nm": "$u_{\\min}$ [N m]", "d_bar_Nm": "$\\bar d$ [N m]"}
+
 # Robot -> key of the paper's gains (feasibility.paper.GAINS) used for Theorem 2's epsilon.
 _PAPER_GAINS = {"r2": "r2-comparison", "r2-rods": "r2-comparison", "iiwa14": "iiwa14-tracking",
                 "ur5e": "ur5e-tracking", "fr3": "fr3-experiment"}
@@ -258,9 +262,9 @@ def _theorem1_at(system: conditions.SystemBounds, box: ConstraintBox, T: float, 
 
     vs = ViableSet.build(system, box, T, sigma=sigma, reference_speed=True)
     r = vs.radius()
-    u_min = vs.eta + system.M_max * vs.e_dd_max(qdot0_zero=True)
+    u_min = conditions.min_control_authority(system, vs.eta, vs.e_dd_max(qdot0_zero=True))
     sound = {"radius_deg": math.degrees(r.radius_rad), "limited_by": r.limited_by, "u_min_Nm": u_min,
-             "d_bar_Nm": vs.u_star - u_min,
+             "d_bar_Nm": conditions.max_disturbance(vs.u_star, u_min),
              "how": "S of eq. ptcuel_analytical_viable_set plus (k2/T)|q_i - q*_i| + |qdot_i| <= nu_i; "
                     "u_min = eta + M_max max(e_dd) over that set at rest; d_bar = u* - u_min"}
     return TPoint(T, t1, radius, sound=sound)
@@ -401,7 +405,7 @@ def _table2_records(report: FeasibilityReport) -> list[dict[str, Any]]:
     for row in report.rows:
         d = row.to_dict()
         rec = {"T_s": d["T_s"]}
-        for key, digits in (("radius_deg", 1), ("u_min_Nm", 1), ("d_bar_Nm", 1)):
+        for key in _TABLE2_LABELS:
             ours = d[key]
             theirs = (d.get("paper") or {}).get(key)
             rec[key] = ours
@@ -474,7 +478,7 @@ def _sections(report: FeasibilityReport) -> list[tuple[str, list[str]]]:
         headers = ["T [s]", "quantity", "toolkit", "paper", "diff", "verdict"]
         body = []
         for rec in recs:
-            for key, label in (("radius_deg", "radius [deg]"), ("u_min_Nm", "u_min [N m]"), ("d_bar_Nm", "d̄ [N m]")):
+            for key, label in _TABLE2_LABELS.items():
                 body.append([f"{rec['T_s']:g}", label, _fmt(rec[key], 2), _fmt(rec[f"paper_{key}"], 1),
                              _fmt(rec[f"diff_{key}"], 2), rec[f"verdict_{key}"]])
     else:
@@ -587,8 +591,7 @@ def _latex(report: FeasibilityReport) -> str:
              "\\begin{tabular}{|c|c|c|c|c|}", "\\hline",
              "$T$ [s] & quantity & toolkit & paper & verdict \\\\ \\hline"]
     for rec in recs:
-        for key, label in (("radius_deg", "radius [deg]"), ("u_min_Nm", "$u_{\\min}$ [N m]"),
-                           ("d_bar_Nm", "$\\bar d$ [N m]")):
+        for key, label in _TABLE2_LATEX.items():
             verdict = rec[f"verdict_{key}"].split(" (")[0]
             lines.append(f"{rec['T_s']:g} & {label} & {_fmt(rec[key], 2)} & {_fmt(rec[f'paper_{key}'], 1)} & "
                          f"{verdict} \\\\ \\hline")
@@ -626,12 +629,13 @@ def write_outputs(report: FeasibilityReport, out_dir: Path, progress: Callable[[
     say("figures")
     sw = report.sweep
     T = np.array(sw["T_s"])
-    rad = np.array([np.nan if x is None else x for x in sw["radius_deg"]])
-    umin = np.array([np.nan if x is None else x for x in sw["u_min_Nm"]])
-    dbar = np.array([np.nan if x is None else x for x in sw["d_bar_Nm"]])
+    def curve(key: str) -> np.ndarray:  # None (infeasible T) becomes a gap in the plot
+        return np.array([np.nan if x is None else x for x in sw[key]], dtype=float)
+
+    rad, umin, dbar = curve("radius_deg"), curve("u_min_Nm"), curve("d_bar_Nm")
     paper_rows = [row for row in report.rows if row.paper is not None]
     pT = [row.T_s for row in paper_rows]
-    sound = np.array([np.nan if x is None else x for x in sw["radius_sound_deg"]])
+    sound = curve("radius_sound_deg")
     fig = plotting.plot_radius_vs_T(T, rad, label="toolkit (formula as printed, box cap)", paper_T_s=pT,
                                     extra={"toolkit, reference speed within ν (sound reading)": (T, sound)},
                                     paper_radius_deg=[row.paper.radius_deg.value for row in paper_rows],
