@@ -262,8 +262,6 @@ def _eig_bound(dyn: Dynamics, box: ConstraintBox, Q: np.ndarray, s: BoundSetting
         val = float(ev[-1] if largest else ev[0])
         if (val > best_val) if largest else (val < best_val):
             best_val, best_q = val, qs
-    if not ((best_val >= best_sampled) if largest else (best_val <= best_sampled)):
-        best_val = best_sampled
     return BoundResult(
         "M_max" if largest else "M_min", best_val, "sup" if largest else "inf", LOCAL_OPTIMUM, q=best_q,
         best_sampled=best_sampled, n_samples=len(Q), n_starts=len(statuses), statuses=tuple(statuses),
