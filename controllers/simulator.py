@@ -629,6 +629,7 @@ class Simulator:
         c: float | None = None,
         dt_s: float | None = None,
         seed: int = 0,
+        run_ids: Sequence[int] | None = None,
         threads: int = 2,
         chunk_samples: int = 50,
         keep_trajectories: bool = False,
@@ -649,7 +650,9 @@ class Simulator:
         dt_s
             Common step; default the smallest default step over the batch.
         seed
-            Run ``i`` draws its random inputs from ``SeedSequence([seed, i])``.
+            Run ``i`` draws its random inputs from ``SeedSequence([seed, run_ids[i]])``.
+        run_ids
+            Identity of each run in its random inputs; default ``0 .. N-1``.
         threads
             Threads of the map.
         chunk_samples
@@ -659,8 +662,8 @@ class Simulator:
         progress
             Called with the fraction done after each call.
         """
-        return run_batch(self.context, Q0, V0, t_final_s, t0_s=t0_s, c=c, dt_s=dt_s, seed=seed, threads=threads,
-                         chunk_samples=chunk_samples, keep_trajectories=keep_trajectories, progress=progress)
+        return run_batch(self.context, Q0, V0, t_final_s, t0_s=t0_s, c=c, dt_s=dt_s, seed=seed, run_ids=run_ids,
+                         threads=threads, chunk_samples=chunk_samples, keep_trajectories=keep_trajectories, progress=progress)
 
     def python_forward_dynamics(self) -> Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
         """``qdd = f(q, v, u_net)`` by Pinocchio's ``aba`` (with the model's damping and the payload)."""

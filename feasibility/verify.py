@@ -6,7 +6,8 @@ Usage::
     python -m feasibility.verify --scenario r2-sinusoid [--json] [--out DIR]
     python -m feasibility.verify --robot r2 --T 1.7 [--set formula|sound|paper|validated | --radius-deg R]
                                  [--disturbance none|dbar] [--samples 200] [--inside 20] [--falsify 40]
-                                 [--json] [--out DIR]
+                                 [--executor local|dask] [--scheduler ADDRESS] [--workers N]
+                                 [--store runs.sqlite] [--json] [--out DIR]
 
 ``--scenario`` simulates one of :data:`feasibility.paper.scenarios.SCENARIOS` and
 prints its steady-state metrics beside the paper's with a verdict.
@@ -16,6 +17,13 @@ set, tracks the set-point and checks Theorem 2's claims run by run (see
 every check (and the falsification found nothing), 1 when any failed, 2 on
 bad input. ``--out`` writes ``result.json``, ``summary.txt`` (the printed
 summary) and a figure.
+
+Every closed-loop batch (samples, step check, falsification, bisection,
+fresh samples) runs as a campaign (:mod:`feasibility.verification.batches`):
+on this machine's cores by default, on a dask cluster with ``--executor
+dask``, each finished chunk recorded in ``--store`` if given. The same command
+run again with the same store reads the finished batches back instead of
+recomputing them; the result is bitwise the same.
 """
 
 from __future__ import annotations
@@ -208,8 +216,22 @@ _NO_FALSIFICATION = {"evals": 0, "worst_margin": None, "worst_state": None, "fai
 
 
 def _verify(args: argparse.Namespace) -> int:
+    from .campaign.cli import executor_from_args
+
+    executor, store = executor_from_args(args)  # bad flags and a bad store path fail before the long part
+    try:
+        return _verify_on(args, executor, store)
+    finally:
+        executor.close()
+        if store is not None:
+            store.close()
+
+
+def _verify_on(args: argparse.Namespace, executor: Any, store: Any) -> int:
+    from .campaign.store import ResultStore
     from .cli import load_config, robot_and_box
     from .verification import VerificationContext, validated_set, verify_set
+    from .verification.batches import Campaigns
 
     if args.reference_speed:
         if args.set not in (None, "sound"):
@@ -226,6 +248,10 @@ def _verify(args: argparse.Namespace) -> int:
     gains = run_gains(robot, args.T, **_gains_overrides(args))
     say = (lambda m: None) if args.json else (lambda m: print(f"... {m}", file=sys.stderr))
     ctx = VerificationContext.build(robot, args.T, box=box, gains=gains, margin_s=args.margin, progress=say)
+    campaigns = Campaigns(executor, store if store is not None else ResultStore(":memory:"),
+                          chunk_runs=args.chunk_runs, json_output=args.json,
+                          progress="off" if args.json else "auto")
+    ctx = ctx.with_campaigns(campaigns)
     d_bar = args.d_bar
     if row is not None and d_bar is None and args.disturbance == "dbar":
         d_bar = row.d_bar_Nm.value  # the printed d_bar of that Table II column
@@ -257,6 +283,7 @@ def _verify(args: argparse.Namespace) -> int:
             d["set"]["source"] = row.radius_deg.where
         ok = res.all_passed
     d["exit_status"] = 0 if ok else 1
+    d["execution"] = campaigns.summary()
     text = _verification_text(args, d)
     if args.out:
         out = Path(args.out)
@@ -361,6 +388,11 @@ def _verification_text(args: argparse.Namespace, d: dict[str, Any]) -> str:
         if v.get("star"):
             r = v["star"]["radii_deg"]
             lines.append(f"  star-shaped set: {len(r)} directions, radii {min(r):.4g} to {max(r):.4g} deg")
+    ex = d.get("execution")
+    if ex:
+        lines.append(f"  runs: {ex['computed']} computed, {ex['reused']} read from the store"
+                     f" ({ex['store'] if ex['store'] not in (None, ':memory:') else 'no --store'}), "
+                     f"{ex['batches']} batches on {ex['executor']}")
     lines.append(f"  exit status {d['exit_status']} ({'every run passed' if d['exit_status'] == 0 else 'failures'})")
     return "\n".join(lines)
 
@@ -404,6 +436,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--reference-speed", action="store_true", help="the same as --set sound")
     p.add_argument("--step-halvings", type=int, default=3,
                    help="largest number of step halvings of the step-convergence check (default 3; 0: off)")
+    from .campaign.cli import add_executor_arguments
+
+    add_executor_arguments(p.add_argument_group("where the runs go (see python -m feasibility.campaign)"))
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--out", help="directory for result.json and plots")
     args = p.parse_args(argv)

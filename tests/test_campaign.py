@@ -26,7 +26,6 @@ import pytest
 
 from feasibility.campaign import (
     RECORD_FIELDS, BatchRunner, DaskExecutor, LocalExecutor, Progress, ResultStore, RunSpec, run_campaign,
-    run_seed,
 )
 from feasibility.campaign.worker import clear_cache, run_chunk, simulator_for
 from feasibility.errors import InputError
@@ -143,13 +142,17 @@ def test_random_disturbance_does_not_depend_on_the_chunking():
     a = run_campaign(spec, Q0, V0, seed=3, executor=LocalExecutor(2), chunk_runs=4, progress="off")
     b = run_campaign(spec, Q0, V0, seed=3, executor=LocalExecutor(1), chunk_runs=1, progress="off")
     _same_records(a, b)
-    # oracle: each run alone through the simulator with the seed run_seed(3, i)
+    # oracle: one direct batch of all six through the simulator (run i draws from SeedSequence([3, i])),
+    # and each run alone with its id
     sim, _ = simulator_for(spec)
+    whole = sim.run_batch(Q0, V0, 1.2, dt_s=1e-3, seed=3, threads=1)
+    assert np.array_equal(a.column("max_norm_x"), whole.max_norm_x)
     for i in (0, 5):
-        one = sim.run_batch(Q0[i : i + 1], V0[i : i + 1], 1.2, dt_s=1e-3, seed=run_seed(3, i), threads=1)
+        one = sim.run_batch(Q0[i : i + 1], V0[i : i + 1], 1.2, dt_s=1e-3, seed=3, run_ids=[i], threads=1)
         assert a.column("max_norm_x")[i] == one.max_norm_x[0]
-    seeds = a.column("seed")
-    assert len(set(seeds.tolist())) == 6  # every run has its own random inputs
+    # every run has its own random inputs: six copies of one state end differently
+    same = run_campaign(spec, np.repeat(Q0[:1], 6, 0), np.repeat(V0[:1], 6, 0), seed=3, progress="off")
+    assert len(set(same.column("max_norm_x").tolist())) == 6
     c = run_campaign(spec, Q0, V0, seed=4, progress="off")
     assert c.key != a.key and not np.array_equal(c.column("max_norm_x"), a.column("max_norm_x"))
 
@@ -288,9 +291,9 @@ def test_worker_without_the_urdf_file_rebuilds_it_from_the_spec(tmp_path, spec, 
     Q0, V0 = _states()
     from feasibility.campaign import Chunk
 
-    out = run_chunk(user, Chunk((0, 1), Q0[:2], V0[:2], (0, 0)))
+    out = run_chunk(user, Chunk((0, 1), Q0[:2], V0[:2], 0))
     assert out.setup_s > 0
-    assert run_chunk(user, Chunk((2,), Q0[2:3], V0[2:3], (0,))).setup_s == 0.0  # built once per process
+    assert run_chunk(user, Chunk((2,), Q0[2:3], V0[2:3], 0)).setup_s == 0.0  # built once per process
     assert [r.values["max_norm_x"] for r in out.records] == direct.max_norm_x[:2].tolist()
     tampered = user.replace(urdf_sha256="0" * 64, builtin=True)
     with pytest.raises(InputError, match="differs from the client's"):

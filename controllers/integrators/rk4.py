@@ -264,6 +264,15 @@ class CompiledRK4(Integrator):
         return _result(ctx, REC, NZ, s, h, m, t_final_s, t0_s, wall)
 
 
+def _run_ids(run_ids: Sequence[int] | None, N: int) -> list[int]:
+    if run_ids is None:
+        return list(range(N))
+    ids = [int(i) for i in np.asarray(run_ids).reshape(-1)]
+    if len(ids) != N or len(set(ids)) != N or min(ids, default=0) < 0:
+        raise InputError("run_ids", list(run_ids)[:8], f"need {N} distinct non-negative integers (one per run)")
+    return ids
+
+
 def run_batch(
     context: RunContext,
     Q0: np.ndarray,
@@ -274,6 +283,7 @@ def run_batch(
     c: float | None = None,
     dt_s: float | None = None,
     seed: int = 0,
+    run_ids: Sequence[int] | None = None,
     threads: int = 2,
     chunk_samples: int = 50,
     keep_trajectories: bool = False,
@@ -296,7 +306,12 @@ def run_batch(
     dt_s
         Common step; default the smallest default step over (up to eight of) the batch.
     seed
-        Run ``i`` draws its random inputs from ``SeedSequence([seed, i])``.
+        Run ``i`` draws its random inputs from ``SeedSequence([seed, run_ids[i]])``.
+    run_ids
+        Identity of each run in its random inputs, ``(N,)`` distinct non-negative
+        integers; default ``0 .. N-1``. A run's inputs depend on ``seed`` and its
+        id only, so a subset of a batch (a step-halving level, a chunk of a
+        campaign) run with the ids it had in the batch sees the same inputs.
     threads
         Threads of the map.
     chunk_samples
@@ -314,9 +329,10 @@ def run_batch(
         raise InputError("Q0/V0", (Q0.shape, V0.shape), f"need two arrays of shape (N, {n})")
     N = Q0.shape[0]
     n_samples = ctx.n_samples(t0_s, t_final_s)
+    ids = _run_ids(run_ids, N)
     random = ctx.disturbance.has_random_part or ctx.noise is not None
-    rngs_d = [np.random.default_rng(np.random.SeedSequence([seed, i, 0])) for i in range(N)] if random else [None] * N
-    rngs_n = [np.random.default_rng(np.random.SeedSequence([seed, i, 1])) for i in range(N)] if random else [None] * N
+    rngs_d = [np.random.default_rng(np.random.SeedSequence([seed, i, 0])) for i in ids] if random else [None] * N
+    rngs_n = [np.random.default_rng(np.random.SeedSequence([seed, i, 1])) for i in ids] if random else [None] * N
     setups = []
     first_noise = []
     for i in range(N):

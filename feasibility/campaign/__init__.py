@@ -21,12 +21,12 @@ depend on the executor, the number of workers, the chunking or interruptions.
 from .executor import DaskExecutor, Executor, LocalExecutor, make_executor
 from .progress import Progress
 from .runner import DEFAULT_CHUNK_RUNS, BatchRunner, CampaignResult, run_campaign
-from .spec import RECORD_FIELDS, Chunk, ChunkResult, RunRecord, RunSpec, run_seed, samples_digest
+from .spec import RECORD_FIELDS, Chunk, ChunkResult, RunRecord, RunSpec, samples_digest
 from .store import ResultStore, campaign_key
 from .worker import resolve_step, run_chunk
 
 __all__ = [
-    "RunSpec", "RunRecord", "Chunk", "ChunkResult", "RECORD_FIELDS", "run_seed", "samples_digest",
+    "RunSpec", "RunRecord", "Chunk", "ChunkResult", "RECORD_FIELDS", "samples_digest",
     "run_chunk", "resolve_step",
     "Executor", "LocalExecutor", "DaskExecutor", "make_executor",
     "ResultStore", "campaign_key",

@@ -30,7 +30,60 @@ import numpy as np
 from ..cli import add_robot_arguments, dump_json, load_config, progress_printer, robot_and_box, run_cli
 from ..errors import InputError
 
-__all__ = ["main", "theorem2_counts"]
+__all__ = ["main", "theorem2_counts", "add_executor_arguments", "executor_from_args"]
+
+
+def add_executor_arguments(p: Any) -> None:
+    """The flags that choose where runs go and where they are recorded (shared by the commands).
+
+    ``--executor``, ``--scheduler``, ``--workers``, ``--threads``,
+    ``--store``, ``--chunk-runs`` and ``--progress-every``.
+
+    Parameters
+    ----------
+    p
+        An :class:`argparse.ArgumentParser` or argument group.
+    """
+    p.add_argument("--executor", default="local", help="'local' (default: this machine's cores) or 'dask'")
+    p.add_argument("--scheduler", help="dask scheduler address (tcp://host:8786); default a local cluster")
+    p.add_argument("--workers", type=int, default=2, help="worker processes of the local dask cluster (default 2)")
+    p.add_argument("--threads", type=int, help="threads of the local executor (default: all cores)")
+    p.add_argument("--store", type=Path, help="SQLite result store; running again resumes (default: none)")
+    p.add_argument("--chunk-runs", type=int, help="runs per chunk (default 64)")
+    p.add_argument("--progress-every", type=float, default=10.0,
+                   help="seconds between progress lines when there is no bar (default 10)")
+
+
+def executor_from_args(args: argparse.Namespace) -> tuple[Any, Any]:
+    """The executor and the store (``None`` without ``--store``) that :func:`add_executor_arguments`' flags name.
+
+    Every flag is checked before anything starts (a bad store path fails
+    before the long part).
+
+    Parameters
+    ----------
+    args
+        Parsed arguments.
+    """
+    from .executor import make_executor
+    from .store import ResultStore
+
+    if args.executor not in ("local", "dask"):
+        raise InputError("--executor", args.executor, "use 'local' or 'dask'")
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", args.workers, "must be a positive whole number of worker processes")
+    if args.chunk_runs is not None and args.chunk_runs < 1:
+        raise InputError("--chunk-runs", args.chunk_runs, "must be a positive whole number of runs")
+    if not args.progress_every > 0:
+        raise InputError("--progress-every", args.progress_every, "must be a positive number of seconds")
+    store = ResultStore(args.store) if args.store is not None else None
+    try:
+        executor = make_executor(args.executor, scheduler=args.scheduler, workers=args.workers, threads=args.threads)
+    except BaseException:
+        if store is not None:
+            store.close()
+        raise
+    return executor, store
 
 
 def theorem2_counts(result: Any, epsilon: float) -> dict[str, int]:
@@ -64,16 +117,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--varrho", type=float)
     p.add_argument("--varpi", type=float)
     x = p.add_argument_group("campaign")
-    x.add_argument("--executor", default="local", help="'local' (default: this machine's cores) or 'dask'")
-    x.add_argument("--scheduler", help="dask scheduler address (tcp://host:8786); default a local cluster")
-    x.add_argument("--workers", type=int, default=2, help="worker processes of the local dask cluster (default 2)")
-    x.add_argument("--threads", type=int, help="threads of the local executor (default: all cores)")
-    x.add_argument("--store", type=Path, help="SQLite result store; running again resumes (default: none)")
-    x.add_argument("--chunk-runs", type=int, help="runs per chunk (default 64)")
+    add_executor_arguments(x)
     x.add_argument("--export", type=Path, help="write this campaign's runs to a Parquet file")
     x.add_argument("--list", action="store_true", help="list the campaigns in --store and exit")
-    x.add_argument("--progress-every", type=float, default=10.0,
-                   help="seconds between progress lines when there is no bar (default 10)")
     p.add_argument("--json", action="store_true", help="print JSON")
     return p
 
@@ -107,14 +153,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _list(args.store, args.json)
     from ..paper.setting import run_gains
     from ..verification import build_viable_set
-    from .executor import make_executor
     from .runner import run_campaign
     from .spec import RunSpec
-    from .store import ResultStore
     from .worker import resolve_step
 
-    if args.executor not in ("local", "dask"):
-        raise InputError("--executor", args.executor, "use 'local' or 'dask'")
     for flag, value in (("--samples", args.samples), ("--inside", args.inside)):
         if value < 0:
             raise InputError(flag, value, "must be a non-negative number of samples")
@@ -126,29 +168,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise InputError("--margin", args.margin, "must be a positive time [s]")
     if args.seed < 0:
         raise InputError("--seed", args.seed, "must be a non-negative whole number")
-    store = ResultStore(args.store) if args.store is not None else None  # a bad path fails before the long part
-    say = progress_printer(not args.json)
-    config = load_config(args.config)
-    robot, box = robot_and_box(args, config)
-    overrides = {k: v for k, v in (("Kp", args.Kp), ("varrho", args.varrho), ("varpi", args.varpi)) if v is not None}
-    gains = run_gains(robot, args.T, **overrides)
-    say(f"bounds and viable set of {robot.name} at T = {args.T} s")
-    vs = build_viable_set(robot, box, args.T)[0]
-    pts = vs.boundary_points(args.samples, args.seed) if args.samples else None
-    Q = [np.asarray(pts.q)] if pts is not None else []
-    V = [np.asarray(pts.qdot)] if pts is not None else []
-    if args.inside:
-        ins = vs.sample(args.inside, args.seed + 1)
-        Q.append(np.asarray(ins.q))
-        V.append(np.asarray(ins.qdot))
-    Q0, V0 = np.vstack(Q), np.vstack(V)
-    t_final = args.T + args.margin
-    spec = RunSpec.from_robot(robot, box, gains, t_final, args.dt if args.dt is not None else 1e-3,
-                              q_star=np.asarray(vs.q_star, float))
-    if args.dt is None:
-        spec = spec.replace(dt_s=resolve_step(spec, Q0, V0))
-    executor = make_executor(args.executor, scheduler=args.scheduler, workers=args.workers, threads=args.threads)
+    executor, store = executor_from_args(args)  # bad flags and a bad store path fail before the long part
     try:
+        say = progress_printer(not args.json)
+        config = load_config(args.config)
+        robot, box = robot_and_box(args, config)
+        overrides = {k: v for k, v in (("Kp", args.Kp), ("varrho", args.varrho), ("varpi", args.varpi)) if v is not None}
+        gains = run_gains(robot, args.T, **overrides)
+        say(f"bounds and viable set of {robot.name} at T = {args.T} s")
+        vs = build_viable_set(robot, box, args.T)[0]
+        pts = vs.boundary_points(args.samples, args.seed) if args.samples else None
+        Q = [np.asarray(pts.q)] if pts is not None else []
+        V = [np.asarray(pts.qdot)] if pts is not None else []
+        if args.inside:
+            ins = vs.sample(args.inside, args.seed + 1)
+            Q.append(np.asarray(ins.q))
+            V.append(np.asarray(ins.qdot))
+        Q0, V0 = np.vstack(Q), np.vstack(V)
+        t_final = args.T + args.margin
+        spec = RunSpec.from_robot(robot, box, gains, t_final, args.dt if args.dt is not None else 1e-3,
+                                  q_star=np.asarray(vs.q_star, float))
+        if args.dt is None:
+            spec = spec.replace(dt_s=resolve_step(spec, Q0, V0))
         say(f"campaign of {Q0.shape[0]} runs of {t_final:g} s at dt = {spec.dt_s:.4g} s on {executor.describe()}")
         res = run_campaign(spec, Q0, V0, seed=args.seed, executor=executor, store=store, chunk_runs=args.chunk_runs,
                            json_output=args.json, progress_every_s=args.progress_every)

@@ -10,7 +10,7 @@ stops sending work, saves what has finished and returns an incomplete result
 (a second SIGINT aborts at once).
 
 Every run's outcome depends only on the spec, its initial state and its seed
-(:func:`~feasibility.campaign.spec.run_seed`), not on the chunking, the
+(run ``i`` draws its random inputs from ``SeedSequence([seed, i])``), not on the chunking, the
 executor or the number of workers, so the result is bitwise the same with
 ``local``, with ``dask`` on any number of workers, and after a resume.
 
@@ -36,7 +36,7 @@ from controllers.result import BatchResult, Metrics
 from ..errors import InputError
 from .executor import Executor, LocalExecutor
 from .progress import Mode, Progress
-from .spec import RECORD_FIELDS, Chunk, ChunkResult, RunRecord, RunSpec, run_seed, samples_digest
+from .spec import RECORD_FIELDS, Chunk, ChunkResult, RunRecord, RunSpec, samples_digest
 from .store import ResultStore, campaign_key
 
 __all__ = ["CampaignResult", "run_campaign", "BatchRunner", "DEFAULT_CHUNK_RUNS"]
@@ -182,11 +182,11 @@ class _Stop:
             signal.signal(s, h)
 
 
-def _chunks(todo: np.ndarray, Q0: np.ndarray, V0: np.ndarray, seeds: np.ndarray, size: int) -> Iterator[Chunk]:
+def _chunks(todo: np.ndarray, Q0: np.ndarray, V0: np.ndarray, seed: int, size: int) -> Iterator[Chunk]:
     for a in range(0, todo.size, size):
         ids = todo[a : a + size]
         yield Chunk(sample_ids=tuple(int(i) for i in ids), q0=Q0[ids], v0=V0[ids],
-                    seeds=tuple(int(s) for s in seeds[ids]))
+                    seed=int(seed))
 
 
 def run_campaign(
@@ -213,7 +213,7 @@ def run_campaign(
     Q0, V0
         Initial states [rad], [rad/s], ``(N, n)``; sample id ``i`` is row ``i``.
     seed
-        The campaign's seed (per-run seeds from :func:`~feasibility.campaign.spec.run_seed`).
+        The campaign's seed (run ``i`` draws its random inputs from ``SeedSequence([seed, i])``).
     executor
         Where to run; default :class:`~feasibility.campaign.executor.LocalExecutor`.
     store
@@ -253,8 +253,6 @@ def run_campaign(
         reused = store.open_campaign(key, spec, int(seed), N)
         done = store.finished(key)
         todo = np.array([i for i in range(N) if i not in done], dtype=np.int64)
-        seeds = np.zeros(N, dtype=np.int64)
-        seeds[todo] = [run_seed(int(seed), int(i)) for i in todo]
         if reused:
             log.info("campaign %s: %d of %d runs already in %s", key[:12], reused, N, store.path)
         size = int(chunk_runs or DEFAULT_CHUNK_RUNS)
@@ -263,7 +261,7 @@ def run_campaign(
         bar = Progress(N, reused, mode=progress, json_output=json_output, every_s=progress_every_s)
         computed = 0
         with _Stop(handle_signals) as stop:
-            it = executor.run(spec, _chunks(todo, Q0, V0, seeds, size))
+            it = executor.run(spec, _chunks(todo, Q0, V0, int(seed), size))
             try:
                 for chunk, result in it:
                     store.write_chunk(key, result, chunk.q0, chunk.v0)

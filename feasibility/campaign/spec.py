@@ -25,10 +25,10 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["RunSpec", "RunRecord", "Chunk", "ChunkResult", "RECORD_FIELDS", "run_seed", "samples_digest"]
+__all__ = ["RunSpec", "RunRecord", "Chunk", "ChunkResult", "RECORD_FIELDS", "samples_digest"]
 
 #: Version of the record layout and the key derivation; part of every digest.
-SCHEMA = "ptc-campaign-1"
+SCHEMA = "ptc-campaign-2"
 
 #: Numeric outcome fields of :class:`RunRecord`, in store order, with their meaning.
 RECORD_FIELDS: dict[str, str] = {
@@ -57,23 +57,6 @@ def _canonical(obj: Any) -> str:
 
 def _sha256_file(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def run_seed(seed: int, sample_id: int) -> int:
-    """Seed of the random inputs of one run: independent of how runs are grouped into chunks.
-
-    The 63-bit integer drawn from ``numpy.random.SeedSequence([seed, sample_id])``
-    (fits SQLite's signed 64-bit integers).
-
-    Parameters
-    ----------
-    seed
-        The campaign's seed (non-negative).
-    sample_id
-        The run's sample id (non-negative).
-    """
-    state = np.random.SeedSequence([int(seed), int(sample_id)]).generate_state(1, np.uint64)[0]
-    return int(state >> np.uint64(1))
 
 
 def samples_digest(Q0: np.ndarray, V0: np.ndarray) -> str:
@@ -244,7 +227,7 @@ class RunSpec:
 
     @property
     def has_random_inputs(self) -> bool:
-        """Whether the disturbance has a held random part (runs then draw from :func:`run_seed`)."""
+        """Whether the disturbance has a held random part (run ``i`` then draws from ``SeedSequence([seed, i])``)."""
         return self.disturbance is not None and any(b > 0 for b in self.disturbance["uniform_bound_Nm"])
 
     def settings(self) -> dict[str, Any]:
@@ -278,7 +261,9 @@ class RunRecord:
     sample_id
         Index of the initial state in the campaign's samples.
     seed
-        Seed of the run's random inputs (:func:`run_seed`; unused without them).
+        The campaign's seed: the run's random inputs (if any) are drawn from
+        ``SeedSequence([seed, sample_id])``, the rule of
+        :meth:`controllers.simulator.Simulator.run_batch` with ``run_ids``.
     dt_s
         RK4 step of the run [s].
     completed
@@ -310,14 +295,14 @@ class Chunk:
         Sample ids of the runs, ``(k,)``.
     q0, v0
         Their initial states [rad], [rad/s], ``(k, n)``.
-    seeds
-        Their seeds (:func:`run_seed`), ``(k,)``.
+    seed
+        The campaign's seed (run ``i`` draws from ``SeedSequence([seed, i])``).
     """
 
     sample_ids: tuple[int, ...]
     q0: np.ndarray
     v0: np.ndarray
-    seeds: tuple[int, ...]
+    seed: int
 
     @property
     def size(self) -> int:

@@ -10,12 +10,11 @@ chunks of the same campaign reuse it. Workers that share the cache folder
 (``$FEASIBILITY_CACHE_DIR``, default ``~/.cache/ptc-feasibility``) on a shared
 file system load what another worker built; a worker without it builds once.
 
-Runs without random inputs go through one threaded
-:meth:`~controllers.simulator.Simulator.run_batch` per chunk; their results do
-not depend on which runs share a chunk or on the thread count. Runs with a
-held random disturbance are simulated one batch of one each, seeded by
-:func:`~feasibility.campaign.spec.run_seed`, so that their random inputs do
-not depend on the chunking either.
+Each chunk is one threaded :meth:`~controllers.simulator.Simulator.run_batch`
+with ``run_ids`` the chunk's sample ids, so that run ``i`` draws its random
+inputs (if any) from ``SeedSequence([seed, i])`` whatever chunk it is in:
+its result depends neither on which runs share its chunk nor on the thread
+count, and equals what one batch of all the samples gives.
 """
 
 from __future__ import annotations
@@ -144,7 +143,7 @@ def resolve_step(spec: RunSpec, Q0: np.ndarray, V0: np.ndarray) -> float:
     return float(sim.sample_period_s / m)
 
 
-def records_from_batch(batch: Any, sample_ids: Any, seeds: Any, dt_s: float) -> list[RunRecord]:
+def records_from_batch(batch: Any, sample_ids: Any, seed: int, dt_s: float) -> list[RunRecord]:
     """One :class:`~feasibility.campaign.spec.RunRecord` per run of a :class:`controllers.result.BatchResult`.
 
     Parameters
@@ -153,14 +152,14 @@ def records_from_batch(batch: Any, sample_ids: Any, seeds: Any, dt_s: float) -> 
         The batch.
     sample_ids
         Sample id of each run, ``(N,)``.
-    seeds
-        Seed of each run, ``(N,)``.
+    seed
+        The campaign's seed.
     dt_s
         The batch's step [s].
     """
     cols = {name: np.asarray(getattr(batch, attr), float) for name, attr in _BATCH_FIELD.items()}
     out = []
-    for j, (sid, seed) in enumerate(zip(sample_ids, seeds)):
+    for j, sid in enumerate(sample_ids):
         out.append(RunRecord(
             sample_id=int(sid), seed=int(seed), dt_s=float(dt_s), completed=bool(batch.completed[j]),
             stop_reason=str(batch.stop_reason[j]), values={k: float(v[j]) for k, v in cols.items()},
@@ -177,7 +176,7 @@ def run_chunk(spec: RunSpec, chunk: Chunk, threads: int = 1) -> ChunkResult:
     spec
         The closed loop.
     chunk
-        The runs' sample ids, initial states and seeds.
+        The runs' sample ids, initial states and the campaign's seed.
     threads
         Threads of the compiled map inside this task.
     """
@@ -185,14 +184,8 @@ def run_chunk(spec: RunSpec, chunk: Chunk, threads: int = 1) -> ChunkResult:
     sim, setup = simulator_for(spec)
     Q0 = np.atleast_2d(np.asarray(chunk.q0, float))
     V0 = np.atleast_2d(np.asarray(chunk.v0, float))
-    if spec.has_random_inputs:
-        records: list[RunRecord] = []
-        for j in range(chunk.size):
-            b = sim.run_batch(Q0[j : j + 1], V0[j : j + 1], spec.t_final_s, c=spec.c, dt_s=spec.dt_s,
-                              seed=chunk.seeds[j], threads=1)
-            records += records_from_batch(b, chunk.sample_ids[j : j + 1], chunk.seeds[j : j + 1], spec.dt_s)
-    else:
-        b = sim.run_batch(Q0, V0, spec.t_final_s, c=spec.c, dt_s=spec.dt_s, threads=max(1, int(threads)))
-        records = records_from_batch(b, chunk.sample_ids, chunk.seeds, spec.dt_s)
+    b = sim.run_batch(Q0, V0, spec.t_final_s, c=spec.c, dt_s=spec.dt_s, seed=chunk.seed, run_ids=chunk.sample_ids,
+                      threads=max(1, int(threads)))
+    records = records_from_batch(b, chunk.sample_ids, chunk.seed, spec.dt_s)
     return ChunkResult(records=tuple(records), wall_s=time.perf_counter() - start, setup_s=setup,
                        worker=f"{socket.gethostname()}:{os.getpid()}")

@@ -25,10 +25,13 @@ Module map
   simulate, summarise) and :func:`verify_viable_set`.
 * :mod:`.validated` -- the largest ball (and star-shaped set) that
   simulation does not refute, with an empirical certificate.
+* :mod:`.batches` -- where the batches run: in this process, or as
+  campaigns on an executor with a result store (:class:`Campaigns`).
 
 Everything here is simulation evidence with its run counts, not proof.
 """
 
+from .batches import Campaigns, CampaignSimulator
 from .core import CHECKS, VerificationContext, VerificationResult, verify_set, verify_viable_set
 from .disturbances import d_bar_of_offset, dbar_models
 from .failures import CAUSES, FailureClass
@@ -39,7 +42,7 @@ from .sets import InitialSet
 from .validated import Certificate, ValidatedSet, certificate_bound, smallest_T_for_offset, star_radii, validated_set
 
 __all__ = [
-    "CHECKS", "CAUSES", "MARGINS", "VerificationContext", "VerificationResult", "verify_set", "verify_viable_set",
+    "Campaigns", "CampaignSimulator", "CHECKS", "CAUSES", "MARGINS", "VerificationContext", "VerificationResult", "verify_set", "verify_viable_set",
     "d_bar_of_offset", "dbar_models", "FailureClass", "FalsificationResult", "falsify", "RunMargins", "run_margins",
     "ReferenceDemand", "build_viable_set", "make_gains", "make_simulator", "reference_demand",
     "step_converged_batch", "InitialSet", "Certificate", "ValidatedSet", "certificate_bound", "smallest_T_for_offset", "star_radii", "validated_set",

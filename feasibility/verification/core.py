@@ -14,6 +14,7 @@ not a proof.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -65,6 +66,12 @@ class VerificationContext:
         Controller gains (:class:`controllers.gains.ABFGains`, ``T_s`` set).
     margin_s
         Simulated time after :math:`T` [s].
+    robot
+        The :class:`feasibility.robot.Robot` (needed to run batches as campaigns).
+    campaigns
+        :class:`.batches.Campaigns` to run every batch as a campaign
+        (executor, store, progress), or ``None`` to run them in this process
+        (:meth:`with_campaigns`).
     """
 
     robot_name: str
@@ -75,6 +82,8 @@ class VerificationContext:
     sound: Any = field(repr=False)
     gains: Any
     margin_s: float = 2.0
+    robot: Any = field(default=None, repr=False)
+    campaigns: Any = field(default=None, repr=False)
 
     @classmethod
     def build(cls, robot: Any, T_s: float, *, box: Any = None, gains: Any = None, q_star: Any = None,
@@ -119,7 +128,19 @@ class VerificationContext:
                              "for the paper's robots feasibility.paper.gains.paper_gains)")
         g = gains.replace(T_s=T_s)
         return cls(robot_name=rob.name, T_s=float(T_s), box=box, dyn=dyn, formula=vs, sound=sound, gains=g,
-                   margin_s=float(margin_s))
+                   margin_s=float(margin_s), robot=rob)
+
+    def with_campaigns(self, campaigns: Any) -> "VerificationContext":
+        """The same context with every batch run as a campaign (``None``: in this process).
+
+        Parameters
+        ----------
+        campaigns
+            A :class:`.batches.Campaigns`, or ``None``.
+        """
+        if campaigns is not None and self.robot is None:
+            raise InputError("campaigns", "robot", "this context has no robot; build it with VerificationContext.build")
+        return dataclasses.replace(self, campaigns=campaigns)
 
     @property
     def q_star(self) -> np.ndarray:
@@ -177,8 +198,17 @@ class VerificationContext:
         ----------
         disturbance
             A :class:`controllers.plant.Disturbance`; default none.
+
+        Returns
+        -------
+        controllers.simulator.Simulator or feasibility.verification.batches.CampaignSimulator
+            The latter when the context has :attr:`campaigns`; its batches give
+            the same per-run results.
         """
-        return make_simulator(self.dyn, self.gains, self.box, self.q_star, disturbance)
+        sim = make_simulator(self.dyn, self.gains, self.box, self.q_star, disturbance)
+        if self.campaigns is None:
+            return sim
+        return self.campaigns.simulator(sim, self.robot, self.box, self.gains, self.q_star, disturbance)
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,9 @@ Usage (from the repository root)::
 Each run is one ``python -m feasibility.verify`` command line (printed and
 stored in ``runs.json`` with its wall time and exit status); the outputs go to
 ``ROBOT-T<T>/<set>[-dbar]/``. ``table.md`` is written from the results.
+``--store PATH`` is passed to every command (with ``--executor`` and
+``--workers``): a regeneration stopped midway and started again reads every
+batch it had finished from the store.
 """
 
 from __future__ import annotations
@@ -36,6 +39,9 @@ def main() -> int:
     p.add_argument("--times", type=float, nargs="+")
     p.add_argument("--sets", nargs="+", default=list(SETS))
     p.add_argument("--disturbances", nargs="+", default=["none", "dbar"])
+    p.add_argument("--store", help="SQLite result store shared by every command (resumes a stopped regeneration)")
+    p.add_argument("--executor", default="local", help="local (default) or dask")
+    p.add_argument("--workers", type=int, default=2, help="workers of a local dask cluster")
     a = p.parse_args()
     log_path = HERE / f"runs-{a.robot}.json"
     log = json.loads(log_path.read_text()) if log_path.exists() else []
@@ -51,6 +57,10 @@ def main() -> int:
                             "--tol-deg", f"{a.tol_deg:g}"]
                 else:
                     cmd += ["--inside", str(a.inside), "--falsify", str(a.falsify)]
+                if a.store:
+                    cmd += ["--store", a.store]
+                if a.executor != "local":
+                    cmd += ["--executor", a.executor, "--workers", str(a.workers)]
                 print(" ".join(cmd), flush=True)
                 t0 = time.perf_counter()
                 proc = subprocess.run([sys.executable, *cmd[1:]], capture_output=True, text=True,
