@@ -126,6 +126,8 @@ def test_batch_runner_is_a_drop_in_for_run_batch(spec, direct):
         runner.run_batch(Q0, V0, T_FINAL_S, keep_trajectories=True)
     with pytest.raises(InputError, match="c = 0.5"):
         runner.run_batch(Q0, V0, T_FINAL_S, c=0.5)
+    with pytest.raises(InputError, match="run_ids"):
+        runner.run_batch(Q0[:2], V0[:2], T_FINAL_S, run_ids=[5, 7])
     # without dt_s: the step the simulator's own run_batch picks for the same states (its default rule)
     b2 = runner.run_batch(Q0, V0, T_FINAL_S)
     sim, _ = simulator_for(spec)

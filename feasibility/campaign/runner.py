@@ -342,8 +342,8 @@ class BatchRunner:
             Ignored (the executor decides).
         **_ignored
             Other ``run_batch`` options: ``chunk_samples`` and ``progress`` are
-            not used; ``keep_trajectories=True``, ``t0_s != 0`` and a ``c``
-            other than the spec's are refused.
+            not used; ``keep_trajectories=True``, ``t0_s != 0``, a ``c``
+            other than the spec's and ``run_ids`` other than ``0..N-1`` are refused.
 
         Returns
         -------
@@ -363,6 +363,9 @@ class BatchRunner:
             raise InputError("keep_trajectories", True, "a campaign stores per-run records only; use Simulator.run")
         if _ignored.get("t0_s", 0.0) != 0.0:
             raise InputError("t0_s", _ignored["t0_s"], "campaign runs start at t0 = 0")
+        ids = _ignored.get("run_ids")
+        if ids is not None and list(np.asarray(ids).reshape(-1)) != list(range(np.atleast_2d(Q0).shape[0])):
+            raise InputError("run_ids", list(ids)[:8], "a campaign's runs are its sample ids 0..N-1; pass the whole batch")
         if _ignored.get("c") is not None and _ignored["c"] != self.spec.c:
             raise InputError("c", _ignored["c"], "set the safety margin in the RunSpec (c=...)")
         spec = self.spec.replace(t_final_s=float(t_final_s))
