@@ -46,8 +46,13 @@ import numpy as np
 from ._json import to_jsonable
 from .cli import add_robot_arguments
 from .errors import InputError
+from .output import OutputDir
 
 log = logging.getLogger(__name__)
+
+
+#: Files ``--out`` writes (an existing folder holding only these may be replaced).
+_OUTPUT_FILES = ("*.json", "*.txt", "*.png", "*.csv", "*.md", "*.tex")
 
 
 def _jsonable(x: Any) -> Any:
@@ -69,11 +74,11 @@ def _study(args: argparse.Namespace, module: Any) -> int:
     res = module.run(args.scenario, t_final_s=args.t_final)
     d = _jsonable(res.to_dict())
     if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / f"{args.scenario}.json").write_text(json.dumps(d, indent=1))
-        (out / f"{args.scenario}.txt").write_text(res.table_text() + "\n")
-        res.plot().savefig(out / f"{args.scenario}.png", dpi=110)
+        with args.out_dir as od:
+            out = od.tmp
+            (out / f"{args.scenario}.json").write_text(json.dumps(d, indent=1))
+            (out / f"{args.scenario}.txt").write_text(res.table_text() + "\n")
+            res.plot().savefig(out / f"{args.scenario}.png", dpi=110)
     print(json.dumps(d, indent=1) if args.json else res.table_text())
     return 0
 
@@ -87,7 +92,8 @@ def _scenario(args: argparse.Namespace) -> int:
     if args.scenario in comparison.names():  # the comparison study's iiwa14-comparison replaces the ABF-only one
         res = comparison.run(args.scenario, t_final_s=args.t_final)
         if args.out:
-            comparison.save(args.scenario, args.out, result=res)
+            with args.out_dir as od:
+                comparison.save(args.scenario, od.tmp, result=res)
         print(json.dumps(_jsonable(res.to_dict()), indent=1) if args.json else comparison.text(res), end="\n" if args.json else "")
         return 0
     studies = _studies()
@@ -99,13 +105,13 @@ def _scenario(args: argparse.Namespace) -> int:
     sr = run_scenario(args.scenario, t_final_s=args.t_final)
     d = sr.to_dict()
     if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / f"{args.scenario}.json").write_text(json.dumps(_jsonable(d), indent=1))
-        fig = sr.result.plot("overview", title=f"{args.scenario}: {sr.verdict}")
-        fig.savefig(out / f"{args.scenario}.png", dpi=110)
-        if sr.reference_info.get("path"):
-            _path_plot(sr, out / f"{args.scenario}-path.png")
+        with args.out_dir as od:
+            out = od.tmp
+            (out / f"{args.scenario}.json").write_text(json.dumps(_jsonable(d), indent=1))
+            fig = sr.result.plot("overview", title=f"{args.scenario}: {sr.verdict}")
+            fig.savefig(out / f"{args.scenario}.png", dpi=110)
+            if sr.reference_info.get("path"):
+                _path_plot(sr, out / f"{args.scenario}-path.png")
     if args.json:
         print(json.dumps(_jsonable(d), indent=1))
         return 0
@@ -262,7 +268,7 @@ def _verify_on(args: argparse.Namespace, executor: Any, store: Any) -> int:
                              disturbance=args.disturbance, d_bar_Nm=d_bar, tol_deg=args.tol_deg, fresh_samples=fresh,
                              beta=args.beta, directions=args.directions, step_halvings=args.step_halvings,
                              progress=say)
-        d = _validated_dict(vset)
+        d = _validated_dict(vset, robot.name, args.T)
         res = vset.final
         ok = res is not None and res.all_passed and vset.certificate is not None \
             and vset.certificate.failure_probability_bound is not None
@@ -286,22 +292,22 @@ def _verify_on(args: argparse.Namespace, executor: Any, store: Any) -> int:
     d["execution"] = campaigns.summary()
     text = _verification_text(args, d)
     if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "result.json").write_text(json.dumps(d, indent=1))
-        (out / "summary.txt").write_text(text + "\n")
-        if res is not None:
-            from controllers.plotting import plot_batch_errors
+        with args.out_dir as od:
+            out = od.tmp
+            (out / "result.json").write_text(json.dumps(d, indent=1))
+            (out / "summary.txt").write_text(text + "\n")
+            if res is not None:
+                from controllers.plotting import plot_batch_errors
 
-            fig = plot_batch_errors(res.batch, res.epsilon, np.array(ctx.q_star),
-                                    title=f"{args.robot}, T = {args.T} s, set {d['set']['name']}: "
-                                          f"{d['passed']}/{d['samples']} passed")
-            fig.savefig(out / "errors_vs_offset.png", dpi=110)
+                fig = plot_batch_errors(res.batch, res.epsilon, np.array(ctx.q_star),
+                                        title=f"{args.robot}, T = {args.T} s, set {d['set']['name']}: "
+                                              f"{d['passed']}/{d['samples']} passed")
+                fig.savefig(out / "errors_vs_offset.png", dpi=110)
     print(json.dumps(d, indent=1) if args.json else text)
     return 0 if ok else 1
 
 
-def _validated_dict(v) -> dict[str, Any]:
+def _validated_dict(v, robot_name: str, T_s: float) -> dict[str, Any]:
     """The stable JSON of a validated set: the fresh-sample verification plus the construction."""
     R = v.radius_rad
     passing = [h for h in v.bisection if h["passes"]]
@@ -310,7 +316,7 @@ def _validated_dict(v) -> dict[str, Any]:
         d = _jsonable(v.final.to_dict())
     else:
         last = min(v.bisection, key=lambda h: h["radius_deg"])
-        d = {"robot": None, "samples": 0, "passed": 0, "failed": 0,
+        d = {"robot": robot_name, "T_s": T_s, "samples": 0, "passed": 0, "failed": 0,
              "disturbance": {"name": v.disturbance, "d_bar_Nm": last["d_bar_Nm"]}, "runs": [], "failure_classes": {}}
     d["set"] = {"name": "validated", "radius_deg": math.degrees(R), "radius_rad": R,
                 "description": "largest ball of offsets at rest (cut by the position box) that the bisection's "
@@ -442,6 +448,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--out", help="directory for result.json and plots")
     args = p.parse_args(argv)
+    # a folder that cannot be written is found before any work; the files appear all at once or not at all
+    args.out_dir = OutputDir(args.out, flag="--out", owned_patterns=_OUTPUT_FILES) if args.out else None
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING)
     if args.list:
         from .paper.scenarios import SCENARIOS

@@ -288,6 +288,30 @@ def test_cli_paper_set_uses_the_printed_radius_and_d_bar(capsys):
     assert "Table II" in d["set"]["source"]
 
 
+def test_cli_out_is_whole_or_absent(tmp_path, capsys):
+    from feasibility.cli import run_cli
+    from feasibility.output import MANIFEST
+
+    out = tmp_path / "v"
+    argv = ["--robot", "r2", "--T", "3.2", "--radius-deg", "10", "--samples", "2", "--inside", "0", "--margin", "0.5",
+            "--step-halvings", "0", "--out", str(out)]
+    assert run_cli(main, argv) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted([MANIFEST, "result.json", "summary.txt", "errors_vs_offset.png"])
+    assert json.loads((out / "result.json").read_text())["set"]["radius_deg"] == pytest.approx(10.0)
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".partial")]  # no temporary folder left
+    assert run_cli(main, argv) == 0  # its own folder may be replaced
+    # a folder holding a file the command did not write is refused before any run, and left as it was
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.odt").write_text("keep")
+    capsys.readouterr()
+    assert run_cli(main, [*argv[:-1], str(mine)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--out" in err[0] and "notes.odt" in err[0]
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.odt"]
+
+
 @pytest.mark.parametrize("args, needle", [
     (["--robot", "r2"], "--T"),
     (["--robot", "r2", "--T", "-1"], "--T = -1"),
