@@ -413,7 +413,7 @@ def build_report(
     simulated = None
     if simulate:
         start = time.perf_counter()
-        simulated = _simulated(robot, box, points, audit, simulate, controller_gains, say)
+        simulated = _simulated(robot, box, system, sigma, points, audit, simulate, controller_gains, say)
         timings["simulated"] = time.perf_counter() - start
     cert = None
     if certified:
@@ -428,9 +428,10 @@ def build_report(
     )
 
 
-def _simulated(robot: Robot, box: ConstraintBox, points: Sequence[TPoint], audit: PaperAudit | None, samples: int,
-               gains: Any, say: Callable[[str], None]) -> dict[str, Any]:
-    """Simulate the controller from ``samples`` boundary states of each set at each feasible T."""
+def _simulated(robot: Robot, box: ConstraintBox, system: conditions.SystemBounds, sigma: str,
+               points: Sequence[TPoint], audit: PaperAudit | None, samples: int, gains: Any,
+               say: Callable[[str], None]) -> dict[str, Any]:
+    """Simulate the controller from ``samples`` boundary states of each set at each feasible T (on the report's bounds)."""
     base = gains if gains is not None else paper_gains(robot.name, 1.0) if robot.is_builtin else None
     how = (f"{samples} seeded boundary states per set (q̇(t0) = 0 for the balls), the controller simulated to T + 1 s "
            "with one step halving; 'passed' = every check of Theorem 2 and every box held (evidence, not proof)")
@@ -442,7 +443,7 @@ def _simulated(robot: Robot, box: ConstraintBox, points: Sequence[TPoint], audit
         if p.error is not None:
             continue
         say(f"simulating from the sets at T = {p.T_s:g} s")
-        ctx = VerificationContext.build(robot, p.T_s, box=box, gains=base, margin_s=1.0)
+        ctx = VerificationContext.build(robot, p.T_s, box=box, gains=base, margin_s=1.0, system=system, sigma=sigma)
         sets = [("formula", ctx.initial_set("formula")), ("sound", ctx.initial_set("sound"))]
         if p.T_s in printed:
             sets.append(("paper", ctx.initial_set("paper", math.radians(printed[p.T_s]))))
@@ -491,6 +492,12 @@ def _certified_part(dyn: Dynamics, box: ConstraintBox, bounds: DynamicsBounds, b
 
 def _fmt(x: float | None, digits: int = 1) -> str:
     return "—" if x is None else f"{x:.{digits}f}"
+
+
+def _simulated_cell(simulated: dict[tuple[float, str], str], T_s: float, sets: Sequence[str]) -> str:
+    """``formula 3/20, paper 20/20``: the simulated check of the named sets at ``T_s`` (``—`` if none ran)."""
+    parts = [f"{name} {simulated[(T_s, name)]}" for name in sets if (T_s, name) in simulated]
+    return ", ".join(parts) or "—"
 
 
 def _table2_records(audit: PaperAudit) -> list[dict[str, Any]]:
@@ -694,17 +701,25 @@ def _audit_sections(report: FeasibilityReport, audit: PaperAudit) -> list[tuple[
         h = audit.header
         note.append(f"Table II header: u* = {h.paper_u_star.text} N m ({h.u_star_verdict}), "  # type: ignore[union-attr]
                     f"ν+ = {h.paper_nu_plus.text} rad/s ({h.nu_plus_verdict})")  # type: ignore[union-attr]
+    # passed/runs of the simulated check (--simulate) by (T, set), shown beside the radii it tested
+    simulated = {(r["T_s"], r["set"]): f"{r['passed']}/{r['samples']}"
+                 for r in (report.simulated or {}).get("rows", [])}
     if audit.has_table:
         body = []
         for rec in _table2_records(audit):
             for key, label in _TABLE2_LABELS.items():
-                body.append([f"{rec['T_s']:g}", label, _fmt(rec[key], 2), _fmt(rec[f"paper_{key}"], 1),
-                             _fmt(rec[f"diff_{key}"], 2), rec[f"verdict_{key}"]])
+                row = [f"{rec['T_s']:g}", label, _fmt(rec[key], 2), _fmt(rec[f"paper_{key}"], 1),
+                       _fmt(rec[f"diff_{key}"], 2), rec[f"verdict_{key}"]]
+                if simulated:
+                    row.append(_simulated_cell(simulated, rec["T_s"], ("formula", "paper")) if key == "radius_deg"
+                               else "")
+                body.append(row)
         note += [
             "Reading used for the toolkit column: the formulas as printed (σ = σ_, ν+ = ‖ν_q+‖, derived TBG "
             "constants, radius capped by the position box, q̇(t0) = 0, q* = 0). Verdicts: 'reproduced' means "
             "within half a unit of the paper's last printed digit; alternative readings tried are in the JSON output.",
-            "TABLE", _markdown_table(["T [s]", "quantity", "toolkit", "paper", "diff", "verdict"], body)]
+            "TABLE", _markdown_table(["T [s]", "quantity", "toolkit", "paper", "diff", "verdict"]
+                                     + (["simulated: passed/runs"] if simulated else []), body)]
         why: dict[str, list[str]] = {}
         for row in audit.rows:
             for key, detail in (row.to_dict().get("details") or {}).items():
@@ -719,13 +734,15 @@ def _audit_sections(report: FeasibilityReport, audit: PaperAudit) -> list[tuple[
                 continue
             sound_rows.append([f"{p.T_s:g}", _fmt(p.sound["radius_deg"], 2), p.sound["limited_by"],
                                _fmt(p.sound["u_min_Nm"], 2), _fmt(p.sound["d_bar_Nm"], 2),
-                               f"{ref.radius_deg.text} / {ref.u_min_Nm.text} / {ref.d_bar_Nm.text}"])
+                               f"{ref.radius_deg.text} / {ref.u_min_Nm.text} / {ref.d_bar_Nm.text}"]
+                              + ([_simulated_cell(simulated, p.T_s, ("sound",))] if simulated else []))
         if sound_rows:
             note += [
                 "Nearest sound reading beside the printed column (not a reading of the paper's text, and not "
                 "fitted to its numbers):",
                 "TABLE", _markdown_table(["T [s]", "radius [deg]", "limited by", "u_min [N m]", "d̄ [N m]",
-                                          "paper radius / u_min / d̄"], sound_rows)]
+                                          "paper radius / u_min / d̄"]
+                                         + (["simulated: passed/runs"] if simulated else []), sound_rows)]
         from .paper.implied import comparison_lines, summary_records
 
         implied_rows = [row.implied for row in audit.rows if row.implied is not None]

@@ -245,7 +245,15 @@ def test_simulated_section_counts_runs_of_each_set() -> None:
     rows = rep.simulated["rows"]
     assert {(r["T_s"], r["set"]) for r in rows} == {(T, s) for T in (1.7, 2.7, 3.2) for s in ("formula", "sound", "paper")}
     assert all(r["samples"] == 3 and 0 <= r["passed"] <= 3 for r in rows)
-    assert "Simulated from each set" in render(rep, "text")
+    text = render(rep, "text")
+    assert "Simulated from each set" in text
+    # Table II's radius rows carry the counts of the printed set and the paper's ball, the sound table the sound set's
+    got = {(r["T_s"], r["set"]): f"{r['passed']}/{r['samples']}" for r in rows}
+    md = render(rep, "markdown")
+    assert "simulated: passed/runs" in md
+    for T in (1.7, 2.7, 3.2):
+        assert f"formula {got[(T, 'formula')]}, paper {got[(T, 'paper')]}" in md
+        assert f"| sound {got[(T, 'sound')]} |" in md
     # a user's robot without controller gains: said, not simulated
     rep = build_report(Robot.from_urdf(ROOT / "docs" / "examples" / "my_arm.urdf"), bound_settings=FAST, simulate=3)
     assert rep.simulated["rows"] == [] and "no controller gains" in rep.simulated["note"]

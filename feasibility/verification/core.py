@@ -88,7 +88,7 @@ class VerificationContext:
     @classmethod
     def build(cls, robot: Any, T_s: float, *, box: Any = None, gains: Any = None, q_star: Any = None,
               sigma: Any = "lower", bound_settings: Any = None, margin_s: float = 2.0,
-              progress: Callable[[str], None] | None = None) -> "VerificationContext":
+              progress: Callable[[str], None] | None = None, system: Any = None) -> "VerificationContext":
         """Bounds, Theorem 1's sets and the gains for ``robot`` at ``T_s``.
 
         Parameters
@@ -112,6 +112,9 @@ class VerificationContext:
             Simulated time after :math:`T` [s].
         progress
             Called with a message at each stage.
+        system
+            The :class:`~feasibility.conditions.SystemBounds` behind the sets;
+            default computed with ``bound_settings``.
         """
         from ..robot import Robot
         from ..viable_set import ViableSet
@@ -121,7 +124,7 @@ class VerificationContext:
         if not (math.isfinite(float(margin_s)) and margin_s > 0):
             raise InputError("margin", margin_s, "give a positive simulated time after T [s]")
         vs, dyn, system = build_viable_set(rob, box, T_s, q_star=q_star, sigma=sigma, bound_settings=bound_settings,
-                                           progress=progress)
+                                           progress=progress, system=system)
         sound = ViableSet.build(system, box, T_s, q_star=q_star, sigma=sigma, reference_speed=True)
         if gains is None:
             raise InputError("gains", None, "give the controller gains (controllers.gains.ABFGains; "

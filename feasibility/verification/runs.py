@@ -59,7 +59,7 @@ def make_gains(T_s: float, base: ABFGains | None = None, **overrides: Any) -> AB
 
 
 def build_viable_set(robot, box, T_s: float, *, q_star=None, sigma: Any = "lower", bound_settings=None,
-                     reference_speed: bool = False, progress: Callable[[str], None] | None = None):
+                     reference_speed: bool = False, progress: Callable[[str], None] | None = None, system=None):
     """:math:`\\mathcal S(T;u^*)` from the toolkit's bounds (local optimisation).
 
     Parameters
@@ -81,6 +81,10 @@ def build_viable_set(robot, box, T_s: float, *, q_star=None, sigma: Any = "lower
         (:meth:`feasibility.viable_set.ViableSet.build`); ``False`` is the printed set.
     progress
         Called with a message at each stage.
+    system
+        The :class:`~feasibility.conditions.SystemBounds` to build on (e.g. a
+        report's, computed once for all its times); default computed here
+        by :func:`feasibility.bounds.compute_bounds` with ``bound_settings``.
 
     Returns
     -------
@@ -95,8 +99,9 @@ def build_viable_set(robot, box, T_s: float, *, q_star=None, sigma: Any = "lower
     from ..viable_set import ViableSet
 
     dyn = Dynamics.load(robot)
-    bounds = compute_bounds(dyn, box, bound_settings, progress=progress)
-    system = conditions.SystemBounds.from_bounds(bounds, source="local optimisation (lower estimates)")
+    if system is None:
+        bounds = compute_bounds(dyn, box, bound_settings, progress=progress)
+        system = conditions.SystemBounds.from_bounds(bounds, source="local optimisation (lower estimates)")
     vs = ViableSet.build(system, box, T_s, q_star=q_star, sigma=sigma, reference_speed=reference_speed)
     return vs, dyn, system
 
