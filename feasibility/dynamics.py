@@ -164,6 +164,10 @@ def write_shipped(root: Path | None = None) -> list[Path]:
     return written
 
 
+#: Functions whose value is an ``(n, n)`` matrix (the others are vectors of length ``n``).
+_MATRIX_OUTPUTS = frozenset({"M", "C"})
+
+
 @dataclass(frozen=True, eq=False)
 class Dynamics:
     """casadi Functions for the dynamics of one robot.
@@ -264,4 +268,6 @@ class Dynamics:
             Its arguments as arrays of length ``n``.
         """
         out = np.array(getattr(self, name)(*args))
+        if name in _MATRIX_OUTPUTS:
+            return out.reshape(self.n, self.n)  # (1, 1) for one joint, not a vector
         return out.reshape(-1) if out.shape[1:] == (1,) else out
