@@ -2,7 +2,7 @@
 
 Usage (from the repository root)::
 
-    nice -n 10 python reports/verification/figures.py [--points 61] [--no-maps]
+    nice -n 10 python reports/verification/figures.py [--points 61] [--no-maps] [--store maps.sqlite] [--executor dask]
 
 Writes, from the committed ``result.json`` files:
 
@@ -116,8 +116,8 @@ def radius_curves(robot: str) -> None:
     shutil.copy(HERE / f"{robot}-radius_vs_T.png", STATIC / f"{robot}-radius_vs_T.png")
 
 
-def outcome_maps(points: int, compute: bool) -> None:
-    """Compute (``compute``: if missing) and draw the R2 outcome maps."""
+def outcome_maps(points: int, compute: bool, campaigns=None) -> None:
+    """Compute (``compute``: if missing) and draw the R2 outcome maps (their batches as ``campaigns`` if given)."""
     from feasibility.paper import TABLE2
     from feasibility.paper.setting import paper_context
     from feasibility.verification import star_radii
@@ -126,7 +126,7 @@ def outcome_maps(points: int, compute: bool) -> None:
 
     for row in TABLE2["r2"].rows:
         T = row.T_s.value
-        ctx = paper_context("r2", T, margin_s=2.0)
+        ctx = paper_context("r2", T, margin_s=2.0).with_campaigns(campaigns)
         out = HERE / f"r2-T{T:g}"
         out.mkdir(exist_ok=True)
         path = out / "outcome_map.json"
@@ -165,16 +165,31 @@ def main() -> int:
     p.add_argument("--no-maps", action="store_true")
     p.add_argument("--maps-only", action="store_true", help="compute and draw the outcome maps only")
     p.add_argument("--no-curves", action="store_true")
+    from feasibility.campaign.cli import add_executor_arguments, executor_from_args
+    from feasibility.campaign.store import ResultStore
+    from feasibility.verification.batches import Campaigns
+
+    add_executor_arguments(p.add_argument_group("where the outcome maps' runs go"))
     a = p.parse_args()
+    executor, store = executor_from_args(a)
+    campaigns = Campaigns(executor, store if store is not None else ResultStore(":memory:"), chunk_runs=a.chunk_runs)
+    try:
+        return _main(a, campaigns)
+    finally:
+        executor.close()
+        campaigns.store.close()
+
+
+def _main(a: argparse.Namespace, campaigns) -> int:
     if a.maps_only:
-        outcome_maps(a.points, compute=True)
+        outcome_maps(a.points, compute=True, campaigns=campaigns)
         return 0
     (HERE / "table.md").write_text(table() + "\n")
     (HERE / "table.csv").write_text(table_csv() + "\n")
     if not a.no_curves:
         for robot in TIMES:
             radius_curves(robot)
-    outcome_maps(a.points, compute=not a.no_maps)
+    outcome_maps(a.points, compute=not a.no_maps, campaigns=campaigns)
     return 0
 
 
