@@ -335,6 +335,7 @@ def build_report(
     simulate: int = 0,
     controller_gains: Any = None,
     progress: Callable[[str], None] | None = None,
+    campaigns: Any = None,
 ) -> FeasibilityReport:
     """Compute every quantity of the report.
 
@@ -367,6 +368,9 @@ def build_report(
         Controller gains (:class:`controllers.gains.ABFGains`) for ``simulate``.
     progress
         Callback for progress messages.
+    campaigns
+        :class:`feasibility.verification.batches.Campaigns` for the batches of
+        ``simulate`` (executor, store); default in this process.
     """
     say = progress or (lambda msg: None)
     timings: dict[str, float] = {}
@@ -413,7 +417,7 @@ def build_report(
     simulated = None
     if simulate:
         start = time.perf_counter()
-        simulated = _simulated(robot, box, system, sigma, points, audit, simulate, controller_gains, say)
+        simulated = _simulated(robot, box, system, sigma, points, audit, simulate, controller_gains, say, campaigns)
         timings["simulated"] = time.perf_counter() - start
     cert = None
     if certified:
@@ -430,7 +434,7 @@ def build_report(
 
 def _simulated(robot: Robot, box: ConstraintBox, system: conditions.SystemBounds, sigma: str,
                points: Sequence[TPoint], audit: PaperAudit | None, samples: int, gains: Any,
-               say: Callable[[str], None]) -> dict[str, Any]:
+               say: Callable[[str], None], campaigns: Any = None) -> dict[str, Any]:
     """Simulate the controller from ``samples`` boundary states of each set at each feasible T (on the report's bounds)."""
     base = gains if gains is not None else paper_gains(robot.name, 1.0) if robot.is_builtin else None
     how = (f"{samples} seeded boundary states per set (q̇(t0) = 0 for the balls), the controller simulated to T + 1 s "
@@ -443,7 +447,8 @@ def _simulated(robot: Robot, box: ConstraintBox, system: conditions.SystemBounds
         if p.error is not None:
             continue
         say(f"simulating from the sets at T = {p.T_s:g} s")
-        ctx = VerificationContext.build(robot, p.T_s, box=box, gains=base, margin_s=1.0, system=system, sigma=sigma)
+        ctx = VerificationContext.build(robot, p.T_s, box=box, gains=base, margin_s=1.0, system=system,
+                                        sigma=sigma).with_campaigns(campaigns)
         sets = [("formula", ctx.initial_set("formula")), ("sound", ctx.initial_set("sound"))]
         if p.T_s in printed:
             sets.append(("paper", ctx.initial_set("paper", math.radians(printed[p.T_s]))))
@@ -956,6 +961,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--simulate", type=int, default=0, metavar="N",
                         help="simulate the controller from N boundary states of each set at each T (default 0: off)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
+    from .campaign.cli import add_executor_arguments, executor_from_args
+
+    add_executor_arguments(parser.add_argument_group("where the runs of --simulate go (see python -m feasibility.campaign)"))
     args = parser.parse_args(argv)
     if args.format not in FORMATS:
         raise InputError("--format", args.format, f"choose one of {', '.join(FORMATS)}")
@@ -973,15 +981,31 @@ def main(argv: Sequence[str] | None = None) -> int:
             sigma = float(sigma)
         except ValueError:
             raise InputError("--sigma", sigma, "give 'lower', 'mid' or a number in 1/s") from None
+    if not args.simulate and (args.store is not None or args.executor != "local" or args.scheduler):
+        flag, value = (("--store", str(args.store)) if args.store is not None else
+                       ("--executor", args.executor) if args.executor != "local" else ("--scheduler", args.scheduler))
+        raise InputError(flag, value, "only applies to the simulated check; add --simulate N")
     say = progress_printer(not args.quiet)
     with contextlib.ExitStack() as stack:
         out = None
         if args.out is not None:  # checked (and its temporary folder made) before any computation
             out = stack.enter_context(OutputDir(args.out, flag="--out", owned_patterns=_OUTPUT_FILES))
+        campaigns = None
+        if args.simulate:
+            from .campaign.store import ResultStore
+            from .verification.batches import Campaigns
+
+            executor, store = executor_from_args(args)
+            stack.callback(executor.close)
+            store = store if store is not None else ResultStore(":memory:")
+            stack.callback(store.close)
+            campaigns = Campaigns(executor, store, chunk_runs=args.chunk_runs,
+                                  json_output=args.format == "json", progress="off" if args.quiet else "auto")
         report = build_report(
             robot, box, T_values, sigma=sigma, epsilon=args.epsilon,
             bound_settings=BoundSettings(args.samples, args.starts, args.seed),
             certified=args.certified, budget_s=args.budget_s, simulate=args.simulate, progress=say,
+            campaigns=campaigns,
         )
         print(render(report, args.format))
         if out is not None:

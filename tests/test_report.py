@@ -69,6 +69,8 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
         (("--robot", "r2", "--T", "-1.5"), "positive"),
         (("--robot", "r2", "--T", "abc"), "must be numbers"),
         (("--robot", "r2", "--format", "yaml"), "choose one of"),
+        (("--robot", "r2", "--store", "runs.sqlite"), "--simulate"),
+        (("--robot", "r2", "--simulate", "2", "--executor", "spark"), "--executor"),
     ],
 )
 def test_cli_bad_input(args: tuple[str, ...], needle: str) -> None:
