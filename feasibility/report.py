@@ -999,8 +999,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             stack.callback(executor.close)
             store = store if store is not None else ResultStore(":memory:")
             stack.callback(store.close)
-            campaigns = Campaigns(executor, store, chunk_runs=args.chunk_runs,
-                                  json_output=args.format == "json", progress="off" if args.quiet else "auto")
+            campaigns = Campaigns(executor, store, chunk_runs=args.chunk_runs, json_output=args.format == "json",
+                                  progress="off" if args.quiet else "auto", progress_every_s=args.progress_every)
         report = build_report(
             robot, box, T_values, sigma=sigma, epsilon=args.epsilon,
             bound_settings=BoundSettings(args.samples, args.starts, args.seed),

@@ -255,8 +255,8 @@ def _verify_on(args: argparse.Namespace, executor: Any, store: Any) -> int:
     say = (lambda m: None) if args.json else (lambda m: print(f"... {m}", file=sys.stderr))
     ctx = VerificationContext.build(robot, args.T, box=box, gains=gains, margin_s=args.margin, progress=say)
     campaigns = Campaigns(executor, store if store is not None else ResultStore(":memory:"),
-                          chunk_runs=args.chunk_runs, json_output=args.json,
-                          progress="off" if args.json else "auto")
+                          chunk_runs=args.chunk_runs, json_output=args.json,  # --json: lines on stderr, no bar
+                          progress_every_s=args.progress_every)
     ctx = ctx.with_campaigns(campaigns)
     d_bar = args.d_bar
     if row is not None and d_bar is None and args.disturbance == "dbar":

@@ -110,6 +110,7 @@ def test_verify_stopped_by_sigterm_resumes_from_its_store_to_the_uninterrupted_r
     assert proc.returncode == 143, err
     saved = _stored(store)
     assert saved >= 8 and "run it again to resume" in err
+    assert "[campaign]" in err and "runs/s" in err  # --json: no bar, progress lines on stderr
     resumed = _verify(*args, "--store", str(store))
     plain = _verify(*args)  # uninterrupted, no store
     assert _runs(resumed) == _runs(plain)

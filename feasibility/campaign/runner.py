@@ -312,16 +312,20 @@ class BatchRunner:
         Progress display mode.
     json_output
         The caller prints JSON.
+    progress_every_s
+        Seconds between progress lines when there is no bar.
     """
 
     def __init__(self, spec: RunSpec, executor: Executor | None = None, store: ResultStore | None = None, *,
-                 chunk_runs: int | None = None, progress: Mode = "auto", json_output: bool = False) -> None:
+                 chunk_runs: int | None = None, progress: Mode = "auto", json_output: bool = False,
+                 progress_every_s: float = 10.0) -> None:
         self.spec = spec
         self.executor = executor if executor is not None else LocalExecutor()
         self.store = store if store is not None else ResultStore(":memory:")
         self.chunk_runs = chunk_runs
         self.progress: Mode = progress
         self.json_output = json_output
+        self.progress_every_s = float(progress_every_s)
         self.last: CampaignResult | None = None
 
     def run_batch(self, Q0: np.ndarray, V0: np.ndarray, t_final_s: float, *, dt_s: float | None = None,
@@ -372,7 +376,8 @@ class BatchRunner:
         h = resolve_step(spec, Q0, V0) if dt_s is None else float(dt_s)
         spec = spec.replace(dt_s=h)
         res = run_campaign(spec, Q0, V0, seed=seed, executor=self.executor, store=self.store,
-                           chunk_runs=self.chunk_runs, progress=self.progress, json_output=self.json_output)
+                           chunk_runs=self.chunk_runs, progress=self.progress, json_output=self.json_output,
+                           progress_every_s=self.progress_every_s)
         self.last = res
         if res.interrupted:
             raise SimulationError(f"campaign {res.key[:12]} interrupted by {res.interrupted}: {len(res.records)} of "

@@ -54,7 +54,9 @@ class Campaigns:
         Progress mode of the batches of at least :data:`PROGRESS_MIN_RUNS` runs
         (:class:`feasibility.campaign.progress.Progress`).
     json_output
-        The command prints JSON (no bar then).
+        The command prints JSON (no bar then; lines on standard error).
+    progress_every_s
+        Seconds between progress lines when there is no bar.
     batches
         Runs, computed and reused runs of each batch so far (filled as they run).
     """
@@ -64,6 +66,7 @@ class Campaigns:
     chunk_runs: int | None = None
     progress: str = "auto"
     json_output: bool = False
+    progress_every_s: float = 10.0
     batches: list[dict[str, Any]] = field(default_factory=list, repr=False)
 
     def simulator(self, simulator: Any, robot: Any, box: Any, gains: Any, q_star: np.ndarray,
@@ -153,7 +156,7 @@ class CampaignSimulator:
         N = int(np.atleast_2d(Q0).shape[0])
         runner = BatchRunner(self.spec, c.executor, c.store, chunk_runs=c.chunk_runs,
                              progress=c.progress if N >= PROGRESS_MIN_RUNS else "off",  # type: ignore[arg-type]
-                             json_output=c.json_output)
+                             json_output=c.json_output, progress_every_s=c.progress_every_s)
         try:
             return runner.run_batch(Q0, V0, t_final_s, dt_s=dt_s, seed=seed, threads=threads, **options)
         except SimulationError:

@@ -172,7 +172,8 @@ def main() -> int:
     add_executor_arguments(p.add_argument_group("where the outcome maps' runs go"))
     a = p.parse_args()
     executor, store = executor_from_args(a)
-    campaigns = Campaigns(executor, store if store is not None else ResultStore(":memory:"), chunk_runs=a.chunk_runs)
+    campaigns = Campaigns(executor, store if store is not None else ResultStore(":memory:"), chunk_runs=a.chunk_runs,
+                          progress_every_s=a.progress_every)
     try:
         return _main(a, campaigns)
     finally:
