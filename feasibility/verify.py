@@ -339,8 +339,14 @@ def _verification_text(args: argparse.Namespace, d: dict[str, Any]) -> str:
     dist = d.get("disturbance") or {}
     dtxt = "no disturbance" if dist.get("name") in (None, "none") else \
         f"disturbance {dist['name']} (d_bar = {g(dist.get('d_bar_Nm'))} N m)"
-    lines = [f"{args.robot}, T = {args.T} s, set {st['name']} (radius {g(st['radius_deg'])} deg), {dtxt}: "
-             f"{d['passed']} of {d['samples']} runs passed every check"]
+    tried = (d.get("validated") or {}).get("bisection") or []
+    if st["name"] == "validated" and d["samples"] == 0 and tried:
+        low = min(tried, key=lambda h: h["radius_deg"])
+        lines = [f"{args.robot}, T = {args.T} s, set validated, {dtxt}: no radius passed (the smallest tried, "
+                 f"{low['radius_deg']:.4g} deg: {low['passed']}/{low['passed'] + low['failed']} passed)"]
+    else:
+        lines = [f"{args.robot}, T = {args.T} s, set {st['name']} (radius {g(st['radius_deg'])} deg), {dtxt}: "
+                 f"{d['passed']} of {d['samples']} runs passed every check"]
     if st.get("description"):
         lines.append(f"  set: {st['description']}")
     if dist.get("note"):

@@ -266,6 +266,19 @@ def test_cli_validated_json_interface(capsys):
     assert d["disturbance"]["name"] == "none"
 
 
+def test_cli_validated_set_without_a_passing_radius_says_so(capsys):
+    # R2 at T = 1.7 s under d_bar: 72/200 runs pass even at 0.33 deg (reports/verification/table.md), so with a
+    # coarse bisection no radius passes; the result names the robot and the smallest radius tried
+    argv = ["--robot", "r2", "--T", "1.7", "--set", "validated", "--disturbance", "dbar", "--samples", "4",
+            "--falsify", "0", "--tol-deg", "20", "--margin", "0.5", "--step-halvings", "1", "--fresh-samples", "4"]
+    assert main(argv) == 1
+    first = capsys.readouterr().out.splitlines()[0]
+    assert "no radius passed (the smallest tried" in first and "0 of 0" not in first
+    assert main([*argv, "--json"]) == 1
+    d = json.loads(capsys.readouterr().out)
+    assert d["robot"] == "r2" and d["T_s"] == 1.7 and d["certificate"] is None and d["samples"] == 0
+
+
 def test_cli_exit_status_follows_the_runs(capsys):
     # the printed set at T = 1.7 s fails the velocity box (see above): exit 1; a 10 deg ball at T = 3.2 s
     # asks the reference for at most (15/8)(0.175)/3.2 = 0.10 rad/s << nu+ = 1.05 rad/s: exit 0
