@@ -239,6 +239,13 @@ class CertifySettings:
         normalised velocity vertices. ``"first-order"``: the earlier method
         (mixed terms in the remainder, velocity boxes divided by their
         smallest norm), kept for comparison.
+    loewner
+        The eigenvalue bounds (``"M_min"``, ``"M_max"``) whose second-order
+        model keeps the pure second-order terms :math:`\\tfrac12 Q_i\\delta_i^2`
+        out of the entrywise remainder and bounds them in the Loewner order:
+        the positive semidefinite part of :math:`\\pm Q_i`, times
+        :math:`r_i^2/2`, is added to every vertex matrix (see the derivation
+        page). Measured to help :math:`\\underline M` only.
     """
 
     batch: int = 256
@@ -249,6 +256,7 @@ class CertifySettings:
     use_base_invariance: bool = True
     history_every_s: float = 1.0
     model: str = "second-order"
+    loewner: tuple[str, ...] = ("M_min",)
 
 
 # --- rigorous eigenvalue bounds of float symmetric matrices -------------------------
@@ -416,7 +424,13 @@ class _Embedding:
 
 # --- models of one dynamics term on boxes -------------------------------------------------
 class _TermModel:
-    """Taylor models of a term over boxes of the searched joints, outputs in the quantity's layout."""
+    """Taylor models of a term over boxes of the searched joints, outputs in the quantity's layout.
+
+    ``diagonal``: the models carry the pure second derivatives ``q``
+    (:class:`feasibility.interval.AffineForm`), which the quantity bounds itself.
+    """
+
+    diagonal = False
 
     def affine(self, centre: np.ndarray, radius: np.ndarray) -> AffineForm:
         """Model of the term on the boxes ``centre -/+ radius`` (``(N, d)``)."""
@@ -431,7 +445,8 @@ class _TermModel:
 def _select(A: AffineForm, index: np.ndarray) -> AffineForm:
     """The outputs ``index`` (any shape, flattened) of a model."""
     k = index.reshape(-1)
-    return AffineForm(A.c[:, k], A.g[:, k], A.e[:, k], A.share[:, k], None if A.h is None else A.h[:, k])
+    return AffineForm(A.c[:, k], A.g[:, k], A.e[:, k], A.share[:, k], None if A.h is None else A.h[:, k],
+                      None if A.q is None else A.q[:, k])
 
 
 class _TrigTerm(_TermModel):
@@ -441,19 +456,22 @@ class _TrigTerm(_TermModel):
     derivatives as a multi-affine part (:meth:`feasibility.interval.TrigPolynomial.taylor_model`).
     """
 
-    def __init__(self, tp: TrigPolynomial, index: np.ndarray, mixed: bool) -> None:
+    def __init__(self, tp: TrigPolynomial, index: np.ndarray, mixed: bool, diagonal: bool = False) -> None:
         self.tp = tp
         self.index = index
         self.mixed = mixed
+        self.diagonal = diagonal
 
     def affine(self, centre, radius):
-        return _select(self.tp.taylor_model(centre, radius, mixed=self.mixed, third=self.mixed), self.index)
+        A = self.tp.taylor_model(centre, radius, mixed=self.mixed, third=self.mixed, diagonal=self.diagonal)
+        return _select(A, self.index)
 
     @property
     def method(self) -> str:
         if self.mixed:
             return ("exact trigonometric-polynomial form, second-order expansion with the mixed terms kept "
-                    "multi-affine, third-order terms at the centre")
+                    "multi-affine, " + ("the pure second-order terms bounded in the Loewner order, "
+                                        if self.diagonal else "") + "third-order terms at the centre")
         return "exact trigonometric-polynomial form, second-order expansion"
 
 
@@ -530,7 +548,43 @@ def _spread(A: AffineForm, radius: np.ndarray) -> np.ndarray:
     s = np.einsum("nmd,nd->nm", np.abs(A.g), radius)
     if A.h is not None:
         s = s + 0.5 * np.einsum("nmij,ni,nj->nm", np.abs(A.h), radius, radius)
+    if A.q is not None:
+        s = s + 0.5 * np.einsum("nmd,nd->nm", np.abs(A.q), radius * radius)
     return SAFE * SAFE * s + TINY
+
+
+def _psd_part(S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The positive part of symmetric float matrices ``S`` ``(..., n, n)`` as a Loewner bound.
+
+    Returns float matrices :math:`P` and bounds :math:`B \\ge 0` such that for every
+    :math:`t \\in [0, 1]`, :math:`tS \\preceq P + W` for some :math:`W` with :math:`|W| \\le B`.
+
+    Notes
+    -----
+    With :math:`S \\approx V\\Lambda V^\\top` (float), :math:`Y = V\\max(\\Lambda, 0)^{1/2}` and
+    :math:`Z = V\\max(-\\Lambda, 0)^{1/2}` (float matrices, whatever their rounding),
+    :math:`F = S - YY^\\top + ZZ^\\top` holds exactly, so
+
+    .. math::
+
+        tS = P - (1-t)\\,YY^\\top - t\\,ZZ^\\top + (YY^\\top - P) + tF,
+        \\qquad P = \\mathrm{fl}(YY^\\top),
+
+    where both Gram matrices are positive semidefinite; :math:`B` bounds
+    :math:`|YY^\\top - P| + |F|`, with :math:`\\gamma_{n+3}|Y||Y|^\\top` for each float
+    product (Higham, eq. 3.13) and the rounding of the two sums.
+    """
+    n = S.shape[-1]
+    lam, V = np.linalg.eigh(S)
+    Y = V * np.sqrt(np.maximum(lam, 0.0))[..., None, :]
+    Z = V * np.sqrt(np.maximum(-lam, 0.0))[..., None, :]
+    P = Y @ np.swapaxes(Y, -1, -2)
+    Nn = Z @ np.swapaxes(Z, -1, -2)
+    aY, aZ = np.abs(Y), np.abs(Z)
+    gram = aY @ np.swapaxes(aY, -1, -2) + aZ @ np.swapaxes(aZ, -1, -2)
+    F = np.abs((S - P) + Nn)
+    B = SAFE * (F + _gamma(n + 3) * (2.0 * gram + np.abs(S) + np.abs(P) + np.abs(Nn))) + TINY
+    return P, B
 
 
 def _signs(d: int) -> np.ndarray:
@@ -613,11 +667,32 @@ class _Eigen(_Quantity):
         return self.model.method + ", vertex maximisation, rigorous eigenvalue residual bounds" + (
             ", comparison-matrix eigenvalue bound" if self.comparison else "")
 
+    def _loewner_shift(self, A: AffineForm, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The matrix added to every vertex for the pure second-order terms, and the bound of its error.
+
+        With :math:`\\sigma = +1` for :math:`\\lambda_{\\max}` and :math:`-1` for :math:`-\\lambda_{\\min}`,
+        :math:`\\sigma\\tfrac12\\sum_i Q_i\\delta_i^2 \\preceq \\sum_i \\tfrac12 r_i^2 P_i + W`,
+        :math:`P_i` the positive part of :math:`\\sigma Q_i` (:func:`_psd_part`, :math:`t = \\delta_i^2/r_i^2`);
+        returns :math:`\\sigma\\sum_i \\tfrac12 r_i^2 P_i` and an entrywise bound of :math:`W` plus rounding.
+        """
+        N, n, d = A.c.shape[0], self.n, radius.shape[1]
+        sgn = 1.0 if self.largest else -1.0
+        Qm = np.moveaxis(A.q.reshape(N, n, n, d), -1, 1)  # (N, d, n, n), symmetric: upper-triangle outputs
+        P, B = _psd_part(sgn * Qm)
+        w = 0.5 * radius * radius
+        S = np.einsum("nd,ndij->nij", w, P)
+        err = np.einsum("nd,ndij->nij", w, B + _gamma(d + 3) * np.abs(P))
+        return sgn * S, SAFE * SAFE * err + TINY
+
     def upper(self, centre, radius):
         N, n = centre.shape[0], self.n
         A = self.model.affine(centre, radius)
         Mc = A.c.reshape(N, n, n)
         E = A.e.reshape(N, n, n)
+        if A.q is not None and self.use_vertices:
+            shift, serr = self._loewner_shift(A, radius)
+            Mc = Mc + shift
+            E = E + serr + _U * np.abs(Mc)
         if self.use_vertices:
             off, err = _vertex_offsets(A, radius, self.signs)
             V = off.shape[1]
@@ -1215,15 +1290,16 @@ class _Builder:
     def eigen(self, largest: bool) -> _Problem:
         """The search of :math:`\\lambda_{\\max}(M)` or of :math:`-\\lambda_{\\min}(M)`."""
         n = self.n
+        name = "M_max" if largest else "M_min"
         fM = ca.Function("M_inv", [self.q], [self.dyn.M(self.q_inv)])
         tp = self.mass_form()
         if tp is not None:
             emb = _Embedding(self.fixed, tuple(tp.dims))
-            model: _TermModel = _TrigTerm(tp, _upper_triangle_index(n), self.second_order)
+            model: _TermModel = _TrigTerm(tp, _upper_triangle_index(n), self.second_order,
+                                          diagonal=self.second_order and name in self.settings.loewner)
         else:
             emb = _Embedding(self.fixed, tuple(_depends(self.dyn.M(self.q_inv), self.q, n)))
             model = _GraphTerm(fM, emb, n)
-        name = "M_max" if largest else "M_min"
         self.say(f"certifying {name} over {emb.d} joints")
         return self._problem(_Eigen(model, emb, self.settings, fM, n, largest), name, self.inv_note)
 
@@ -1452,6 +1528,9 @@ def certify_bounds(
     s = settings or CertifySettings()
     if s.model not in ("second-order", "first-order"):
         raise InputError("model", s.model, "give 'second-order' or 'first-order'")
+    for name in s.loewner:
+        if name not in ("M_max", "M_min"):
+            raise InputError("loewner", s.loewner, "give a tuple of 'M_max' and 'M_min' (or an empty tuple)")
     box = box if box is not None else dyn.robot.default_box()
     say = progress or (lambda msg: log.info(msg))
     build = _Builder(dyn, box, witnesses, s, say)

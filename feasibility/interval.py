@@ -830,6 +830,19 @@ class AffineForm:
 
         affine in each :math:`\\delta_i` separately, and ``e`` does not count
         the mixed terms.
+    q
+        Optional pure second derivatives ``(N, m, d)``. When given, the model
+        also holds :math:`\\tfrac12\\sum_i q_i\\,\\delta_i^2`, ``c`` is the value
+        at the centre (not shifted by the mean of that term) and ``e`` does
+        not count it:
+
+        .. math::
+
+            f(q) \\in c + g^\\top\\delta + \\sum_{i<j} h_{ij}\\,\\delta_i\\delta_j
+                + \\tfrac12\\sum_i q_i\\,\\delta_i^2 \\pm e.
+
+        With :math:`\\tau_i = \\delta_i^2` taken as a variable of its own the
+        model is affine in each pair :math:`(\\delta_i, \\tau_i)`.
     """
 
     c: np.ndarray
@@ -837,6 +850,7 @@ class AffineForm:
     e: np.ndarray
     share: np.ndarray
     h: np.ndarray | None = None
+    q: np.ndarray | None = None
 
     def interval(self, r: np.ndarray) -> Pair:
         """Interval enclosure ``c -/+ (|g| r + e)``.
@@ -849,6 +863,8 @@ class AffineForm:
         rho = np.einsum("nmd,nd->nm", np.abs(self.g), r) + self.e
         if self.h is not None:
             rho = rho + 0.5 * np.einsum("nmij,ni,nj->nm", np.abs(self.h), r, r)
+        if self.q is not None:
+            rho = rho + 0.5 * np.einsum("nmd,nd->nm", np.abs(self.q), r * r)
         rho = SAFE * SAFE * rho + TINY
         return down(self.c - rho), up(self.c + rho)
 
@@ -1415,7 +1431,7 @@ class TrigPolynomial:
         return {beta: X.T for beta, X in parts.items()}
 
     def taylor_model(self, centre: np.ndarray, radius: np.ndarray, mixed: bool = False,
-                     third: bool = False) -> AffineForm:
+                     third: bool = False, diagonal: bool = False) -> AffineForm:
         """First-order Taylor model over boxes from the exact second-order expansion at the centres.
 
         Parameters
@@ -1432,6 +1448,10 @@ class TrigPolynomial:
             the rest by the fourth-derivative moments
             :math:`\\sum_{|\\beta|=4}K_\\beta r^\\beta/\\beta!` (tighter on wide boxes
             than the third-derivative moments everywhere).
+        diagonal
+            Keep the pure second derivatives as the part ``q`` of the model
+            (:class:`AffineForm`): ``c`` is then :math:`f(c)` and ``e`` drops
+            :math:`\\tfrac14\\sum_i |f_{ii}| r_i^2`.
 
         Returns
         -------
@@ -1449,7 +1469,11 @@ class TrigPolynomial:
             coefficient radii, the dropped frequencies and float rounding.
             With ``mixed`` the term :math:`\\sum_{i<j}|f_{ij}|r_ir_j` leaves
             ``e`` and :math:`h_{ij} = f_{ij}(c)` (float; its error stays in
-            :math:`\\varepsilon`) is returned instead.
+            :math:`\\varepsilon`) is returned instead. With ``diagonal``,
+            :math:`c' = f(c)`, the term :math:`\\tfrac14\\sum_i |f_{ii}| r_i^2`
+            leaves ``e`` and :math:`q_i = f_{ii}(c)` (float; its error stays
+            in :math:`\\varepsilon`) is returned, the model holding
+            :math:`\\tfrac12\\sum_i q_i\\delta_i^2`.
         """
         N, d, m = centre.shape[0], self.d, self.m
         T = self._contract(centre, 3 if third else 2)
@@ -1475,14 +1499,18 @@ class TrigPolynomial:
                 e += w
         # second-order part: diagonal terms H_ii d_i^2 / 2 in [0, H_ii r_i^2 / 2], centred
         r2 = radius * radius
-        shift = 0.25 * np.einsum("nmii,ni->nm", H, r2)
-        c = f0 + shift
         diag = 0.25 * np.einsum("nmii,ni->nmi", np.abs(H), r2)
+        if diagonal:
+            c = f0
+        else:
+            c = f0 + 0.25 * np.einsum("nmii,ni->nm", H, r2)
         if mixed:
             off_i = 0.0
         else:
             off = np.abs(H) * radius[:, None, :, None] * radius[:, None, None, :]
             off_i = 0.5 * (off.sum(axis=3) - np.einsum("nmii->nmi", off))
+        # what e counts of the second-order part; the split score counts the diagonal either way
+        counted = off_i if diagonal else diag + off_i
         share += diag + off_i
         # third-order terms: the remainder from the moments; or bounded at the centre (float value,
         # coefficient radii and rounding) with a fourth-order remainder from the moments
@@ -1505,13 +1533,14 @@ class TrigPolynomial:
                     r3[:, :, i] += term * (beta[i] / order)
         share += r3
         rounding = _U * (np.abs(c) + np.abs(f0)) + _gamma_f(d + 3) * diag.sum(axis=2)
-        e = e + share.sum(axis=2) + rounding
+        e = e + np.sum(counted + r3, axis=2) + rounding
         h = None
+        idx = np.arange(d)
         if mixed:
             h = H.copy()
-            idx = np.arange(d)
             h[:, :, idx, idx] = 0.0
-        return AffineForm(c, g, SAFE * SAFE * e + TINY, share, h)
+        q = H[:, :, idx, idx].copy() if diagonal else None
+        return AffineForm(c, g, SAFE * SAFE * e + TINY, share, h, q)
 
     def values(self, q: np.ndarray) -> np.ndarray:
         """Float values at configurations (for checks).

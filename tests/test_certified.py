@@ -23,6 +23,7 @@ from feasibility.certified import (
     CertifiedBound,
     CertifySettings,
     _Builder,
+    _psd_part,
     certify_bounds,
     eig_bounds,
     extreme_eig_perturbed,
@@ -178,6 +179,51 @@ def test_perturbed_bound_is_sharp_for_perturbation_away_from_extreme_eigenvector
     _, _, eps, X, lam, fn = eig_bounds(A, full=True)
     lower = -extreme_eig_perturbed(lam, X, eps, fn, E, largest=False)[0]
     assert 1e-4 - 1e-9 <= lower <= 1e-4 + 1e-12
+
+
+def test_psd_part_is_a_loewner_bound_mpmath() -> None:
+    # For t in [0, 1]: t S - P = W - (positive semidefinite) with |W| <= B, so lambda_max(t S - P)
+    # <= ||B||_2; mpmath eigenvalues at 200 bits are the reference. S has both signs of
+    # eigenvalues and tiny ones; P = 0 (or the full S) would fail for some t.
+    rng = np.random.default_rng(21)
+    n = 5
+    S = rng.normal(size=(12, n, n))
+    S = S + np.swapaxes(S, 1, 2)
+    S[:4] *= 1e-9
+    P, B = _psd_part(S)
+    for k in range(S.shape[0]):
+        bnorm = mpmath.mpf(float(np.linalg.norm(B[k], 2))) * (1 + mpmath.mpf(2) ** -40)
+        for t in (0.0, 0.3, 1.0):
+            D = mpmath.matrix(n, n)
+            for i in range(n):
+                for j in range(n):
+                    D[i, j] = mpmath.mpf(t) * mpmath.mpf(S[k, i, j]) - mpmath.mpf(P[k, i, j])
+            ev = mpmath.eigsy(D, eigvals_only=True)
+            assert max(ev[i] for i in range(n)) <= bnorm
+        assert float(np.max(B[k])) < 1e-12 * max(1.0, float(np.max(np.abs(S[k]))))
+    # the positive part is not the trivial bound: for t = 1 the negative eigenvalues are dropped
+    lam = np.linalg.eigvalsh(S[5])
+    np.testing.assert_allclose(np.linalg.eigvalsh(P[5]), np.sort(np.maximum(lam, 0.0)), atol=1e-12)
+
+
+def test_r2_box_lower_bound_of_lambda_min_against_closed_form() -> None:
+    # Each sub-box of q2: the proven lower bound of lambda_min (Loewner bound of the pure
+    # second-order term) lies below the closed-form minimum over the sub-box (mpmath golden
+    # section), and within 0.3 % of it on boxes of half-width 0.05 rad.
+    dyn = load_dynamics("r2")
+    build = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(), lambda msg: None)
+    q = build.eigen(False).quantity
+    assert q.model.diagonal and q.d == 1
+    rng = np.random.default_rng(31)
+    for radius in (0.05, 0.3, 1.0):
+        centre = rng.uniform(-2.0, 2.0, (8, 1))
+        ub, _ = q.upper(centre, np.full((8, 1), radius))
+        for i in range(8):
+            a, b = mpmath.mpf(centre[i, 0] - radius), mpmath.mpf(centre[i, 0] + radius)
+            ref = _golden(lambda x: _r2_eigs(mpmath.cos(x))[0], a, b, False, grid=400, iters=80)
+            assert -ub[i] <= ref, (radius, centre[i], -ub[i], ref)
+            if radius == 0.05:
+                assert float(ref) + ub[i] <= 3e-3 * float(ref)
 
 
 # ------------------------------------------------------------------ soundness on real arms

@@ -194,6 +194,11 @@ def test_mixed_and_third_order_terms_shrink_the_remainder_on_wide_boxes() -> Non
     kept = tp.taylor_model(c, r, mixed=True, third=True).e[0, 0]
     np.testing.assert_allclose(plain, 0.125 + 4.0 / 3.0 * 0.5**3, rtol=1e-9)
     np.testing.assert_allclose(kept, 0.125 + 2.0 / 3.0 * 0.5**4, rtol=1e-9)
+    # keeping the pure second derivatives (f_00 = f_11 = -1 at 0) removes the diagonal part
+    diag = tp.taylor_model(c, r, mixed=True, third=True, diagonal=True)
+    np.testing.assert_allclose(diag.e[0, 0], 2.0 / 3.0 * 0.5**4, rtol=1e-9)
+    np.testing.assert_allclose(diag.q[0, 0], [-1.0, -1.0], rtol=1e-12)
+    np.testing.assert_allclose(diag.c[0, 0], 1.0, rtol=1e-12)  # f(0), not shifted
     # off the centre the mixed derivative sin q0 sin q1 = 1/2 leaves e: 0.5 r0 r1 = 0.125 less
     c = np.full((1, 2), math.pi / 4)
     drop = tp.taylor_model(c, r).e[0, 0] - tp.taylor_model(c, r, mixed=True).e[0, 0]
@@ -285,15 +290,19 @@ def test_trig_polynomial_recovers_known_coefficients() -> None:
     assert r.max() < 1e-13
 
 
-@pytest.mark.parametrize("mixed, third", [(False, False), (True, False), (True, True)])
-def test_trig_taylor_model_encloses_values_mpmath(mixed: bool, third: bool) -> None:
-    # The model c + g d (+ h01 d0 d1 when mixed) +- e against the closed form in mpmath.
+@pytest.mark.parametrize("mixed, third, diagonal",
+                         [(False, False, False), (True, False, False), (True, True, False), (True, True, True),
+                          (False, False, True)])
+def test_trig_taylor_model_encloses_values_mpmath(mixed: bool, third: bool, diagonal: bool) -> None:
+    # The model c + g d (+ h01 d0 d1 when mixed, + (q0 d0^2 + q1 d1^2) / 2 when diagonal) +- e
+    # against the closed form in mpmath.
     tp = TrigPolynomial(_trig_function(), dims=[0, 1])
     rng = np.random.default_rng(RNG_SEED + 6)
     c = rng.uniform(-3, 3, (40, 2))
     rad = rng.uniform(0, 0.5, (40, 2))
-    A = tp.taylor_model(c, rad, mixed=mixed, third=third)
+    A = tp.taylor_model(c, rad, mixed=mixed, third=third, diagonal=diagonal)
     assert (A.h is not None) == mixed
+    assert (A.q is not None) == diagonal
 
     def ref(q0, q1):
         return (mpmath.mpf(1.5) + 2 * mpmath.cos(q0) - mpmath.mpf(0.5) * mpmath.sin(2 * q1) * mpmath.cos(q0)
@@ -307,6 +316,8 @@ def test_trig_taylor_model_encloses_values_mpmath(mixed: bool, third: bool) -> N
                 lin = mp(A.c[i, k]) + mp(A.g[i, k, 0]) * mp(d[0]) + mp(A.g[i, k, 1]) * mp(d[1])
                 if mixed:
                     lin += mp(A.h[i, k, 0, 1]) * mp(d[0]) * mp(d[1])
+                if diagonal:
+                    lin += (mp(A.q[i, k, 0]) * mp(d[0]) ** 2 + mp(A.q[i, k, 1]) * mp(d[1]) ** 2) / 2
                 assert abs(vals[k] - lin) <= mp(A.e[i, k])
 
 
