@@ -839,6 +839,11 @@ class _Coriolis(_Quantity):
         return self.model.method + ", vertex maximisation, unfolding norms of the slice tensor"
 
     def upper(self, centre, radius):
+        # boxes in chunks: the vertex tensors of a whole batch would not stay in cache
+        chunk = max(1, 2**20 // (self.signs.shape[0] * self.n**3))
+        if centre.shape[0] > chunk:
+            parts = [self.upper(centre[i:i + chunk], radius[i:i + chunk]) for i in range(0, centre.shape[0], chunk)]
+            return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
         N, n = centre.shape[0], self.n
         A = self.model.affine(centre, radius)
         e = A.e.reshape(N, n, n, n)

@@ -1390,12 +1390,22 @@ class TrigPolynomial:
     def _L_guess(self, A: np.ndarray) -> int:
         return int(np.prod(A.shape[1:])) + 4
 
+    #: Largest intermediate product of :meth:`_contract` (floats) before the boxes are taken in
+    #: chunks; beyond a few tens of MB the copies cost more than the arithmetic.
+    contract_floats = 2**21
+
     def _contract(self, centre: np.ndarray, order: int = 2) -> dict[tuple[int, ...], np.ndarray]:
         """Float derivatives ``{beta: (N, m)}`` at the centres for :math:`|\\beta| \\le` order."""
         N = centre.shape[0]
         d = self.d
         if d == 0:
             return {(): np.broadcast_to(self.mid, (N, self.m)).copy()}
+        # floats per box of the first product below: the coefficients times the derivative orders
+        per_box = self.mid.size * len(_multi_indices(min(d, 4), order)) // 256 + 1
+        chunk = max(1, self.contract_floats // per_box)
+        if N > chunk:
+            parts = [self._contract(centre[i:i + chunk], order) for i in range(0, N, chunk)]
+            return {beta: np.concatenate([p[beta] for p in parts]) for beta in parts[0]}
         tables = []
         for m in range(d):
             phi = _trig_harmonics(centre[:, m], self.K[m])  # (N, B)
