@@ -1,9 +1,12 @@
 """Gap against time of the certified enclosures (feasibility.certified), two methods side by side.
 
-``python benchmarks/certified.py [--robots iiwa14,ur5e,fr3] [--budget-s 120] [--methods second-order,first-order]``
+``python benchmarks/certified.py [--robots iiwa14,ur5e,fr3] [--budget-s 120] [--bounds G_max,M_max,C_max,M_min]
+[--methods second-order,first-order]``
 
-For each robot and each of Ḡ, M̄, C̄ and M_ it runs the branch and bound of
-every method in turn, in this process, each with its own time budget
+For each robot and each of Ḡ, M̄, C̄ and M_ (or those of ``--bounds``) it runs
+the branch and bound of every method in turn (``second-order``: the default
+settings; ``second-order-centred``: the same without the Loewner bound of
+the pure second-order terms of M; ``first-order``: the earlier method), in this process, each with its own time budget
 (set-up included) and the target gap of
 :data:`feasibility.certified.TARGET_GAPS` (1% for Ḡ and M̄, 5% for C̄, a
 proven lower end of M_ at least half the attained value), seeded with the
@@ -30,6 +33,14 @@ from feasibility.robot import Robot
 
 CHECKPOINTS_S = (3, 10, 30, 60, 120, 300)
 QUANTITIES = ("G_max", "M_max", "C_max", "M_min")
+#: Settings of each method name
+METHODS = {
+    "second-order": CertifySettings(),
+    "second-order-centred": CertifySettings(loewner=()),
+    "first-order": CertifySettings(model="first-order"),
+}
+#: Bounds on which a method differs from ``second-order`` (it is run only on those)
+ONLY_ON = {"second-order-centred": ("M_min",)}
 
 
 def gap_at(history: tuple[tuple[float, float], ...], t: float) -> float | None:
@@ -41,7 +52,8 @@ def gap_at(history: tuple[tuple[float, float], ...], t: float) -> float | None:
     return best
 
 
-def run_robot(name: str, budget_s: float, methods: list[str], witnesses_on: bool) -> list[tuple]:
+def run_robot(name: str, budget_s: float, methods: list[str], witnesses_on: bool,
+              quantities: tuple[str, ...] = QUANTITIES) -> list[tuple]:
     """Rows ``(robot, bound, method, gaps at checkpoints, final gap, enclosure, time, converged)``."""
     robot = Robot.from_name(name)
     dyn = Dynamics.load(robot)
@@ -56,12 +68,14 @@ def run_robot(name: str, budget_s: float, methods: list[str], witnesses_on: bool
         print(f"compute_bounds (sampling + IPOPT) in {time.perf_counter() - start:.1f} s: "
               + ", ".join(f"{k} = {v:.6g}" for k, v in witnesses.values().items()), flush=True)
     rows = []
-    for quantity in QUANTITIES:
+    for quantity in quantities:
         for method in methods:
+            if quantity not in ONLY_ON.get(method, (quantity,)):
+                continue
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 res = certify_bounds(dyn, box, witnesses, budget_s=budget_s, rel_gap=TARGET_GAPS,
-                                     names=(quantity,), settings=CertifySettings(model=method))
+                                     names=(quantity,), settings=METHODS[method])
             b = res[quantity]
             # the search history starts after the set-up: shift it to the bound's wall time
             setup = b.time_s - (b.history[-1][0] if b.history else 0.0)
@@ -80,20 +94,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--robots", default="iiwa14,ur5e,fr3")
     parser.add_argument("--budget-s", type=float, default=120.0, help="budget of each bound and method [s]")
     parser.add_argument("--methods", default="second-order,first-order",
-                        help="CertifySettings.model values, comma-separated")
+                        help=f"comma-separated, of {', '.join(METHODS)}")
+    parser.add_argument("--bounds", default=",".join(QUANTITIES), help="comma-separated, of " + ", ".join(QUANTITIES))
     parser.add_argument("--no-witnesses", action="store_true", help="skip compute_bounds")
     args = parser.parse_args(argv)
     methods = args.methods.split(",")
+    bounds = tuple(args.bounds.split(","))
+    for m in methods:
+        if m not in METHODS:
+            parser.error(f"--methods: {m!r} is not one of {', '.join(METHODS)}")
+    for b in bounds:
+        if b not in QUANTITIES:
+            parser.error(f"--bounds: {b!r} is not one of {', '.join(QUANTITIES)}")
     rows = []
     for name in args.robots.split(","):
-        rows += run_robot(name, args.budget_s, methods, not args.no_witnesses)
+        rows += run_robot(name, args.budget_s, methods, not args.no_witnesses, bounds)
     print()
     head = "".join(f"{f'{t:g} s':>10s}" for t in CHECKPOINTS_S)
-    print(f"{'robot':8s} {'bound':6s} {'method':13s}{head}{'final':>10s}  time [s]  enclosure")
+    print(f"{'robot':8s} {'bound':6s} {'method':21s}{head}{'final':>10s}  time [s]  enclosure")
     for robot, quantity, method, gaps, gap, enc, t, conv, _ in rows:
         cells = "".join(f"{'-' if g is None else f'{g:.2e}':>10s}" for g in gaps)
         mark = "*" if conv else " "
-        print(f"{robot:8s} {quantity:6s} {method:13s}{cells}{gap:>9.2e}{mark}  {t:8.1f}  [{enc[0]:.6g}, {enc[1]:.6g}]")
+        print(f"{robot:8s} {quantity:6s} {method:21s}{cells}{gap:>9.2e}{mark}  {t:8.1f}  [{enc[0]:.6g}, {enc[1]:.6g}]")
     print("* target gap reached (search stopped); '-' the search had ended before that time")
     return 0
 
