@@ -28,7 +28,10 @@ Coriolis slices) is convex in :math:`X`, hence in each :math:`\\delta_i`, so
 over the model its maximum is attained at one of the :math:`2^d` vertices of
 the radius box; the remainder adds at most a norm of the entrywise bound
 :math:`E` (Weyl's inequality, Gershgorin's discs in the eigenbasis, or the
-comparison matrix there). Eigenvalues of the float vertex matrices are made
+comparison matrix there). For :math:`\\lambda_{\\min}` of :math:`M` the pure
+second-order terms :math:`\\tfrac12 Q_i\\delta_i^2` are kept out of :math:`E`: the
+positive semidefinite part of :math:`-Q_i`, times :math:`r_i^2/2`, is subtracted
+from every vertex matrix (a Loewner-order bound). Eigenvalues of the float vertex matrices are made
 rigorous by a residual bound. Boxes are processed best first (largest upper
 bound) in batches and split along the dimension with the largest share of
 the remainder; a box whose upper bound is within the requested relative gap
@@ -840,7 +843,7 @@ class _Coriolis(_Quantity):
 
     def upper(self, centre, radius):
         # boxes in chunks: the vertex tensors of a whole batch would not stay in cache
-        chunk = max(1, 2**20 // (self.signs.shape[0] * self.n**3))
+        chunk = max(1, 2**20 // (max(self.signs.shape[0], 1) * self.n**3))
         if centre.shape[0] > chunk:
             parts = [self.upper(centre[i:i + chunk], radius[i:i + chunk]) for i in range(0, centre.shape[0], chunk)]
             return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])

@@ -313,6 +313,21 @@ def test_box_bounds_hold_for_dense_samples_of_each_box(robot: str) -> None:
             assert np.all(vals <= ub[i]), (robot, q.name, float(vals.max()), float(ub[i]))
 
 
+def test_coriolis_bound_without_vertices_holds_for_dense_samples() -> None:
+    # The first-order bound of C (no vertex enumeration: more joints than max_vertices_dim), taken in
+    # chunks of boxes: no alternating-power value at 2000 seeded points of a box exceeds it.
+    dyn = load_dynamics("ur5e")
+    build = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(max_vertices_dim=2), lambda msg: None)
+    q = build.coriolis().quantity
+    assert not q.use_vertices
+    rng = np.random.default_rng(41)
+    centre = rng.uniform(-1.0, 1.0, (3, q.d))
+    ub, _ = q.upper(centre, np.full((3, q.d), 0.1))
+    for i in range(3):
+        x = centre[i] + 0.1 * rng.uniform(-1, 1, (2000, q.d))
+        assert np.all(q.value(x) <= ub[i])
+
+
 def test_bounds_cli_json_has_the_certified_fields() -> None:
     # The JSON of --certified: every bound carries enclosure, gap, certified, converged, time_s;
     # the R2 enclosures contain the closed-form values of r2-cao-model.md.
@@ -346,7 +361,8 @@ def test_bounds_cli_rejects_bad_certified_flags(flag: str, value: str, capsys) -
 
 
 @pytest.mark.parametrize("kwargs", [{"budget_s": 0.0}, {"rel_gap": -1.0}, {"names": ("M_sup",)},
-                                    {"settings": CertifySettings(model="third-order")}])
+                                    {"settings": CertifySettings(model="third-order")},
+                                    {"settings": CertifySettings(loewner=("C_max",))}])
 def test_bad_settings_are_rejected(kwargs) -> None:
     with pytest.raises(InputError):
         certify_bounds(load_dynamics("r2"), **kwargs)
