@@ -961,7 +961,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--simulate", type=int, default=0, metavar="N",
                         help="simulate the controller from N boundary states of each set at each T (default 0: off)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
-    from .campaign.cli import add_executor_arguments, executor_from_args
+    from .campaign.cli import add_executor_arguments, campaigns_from_args
 
     add_executor_arguments(parser.add_argument_group("where the runs of --simulate go (see python -m feasibility.campaign)"))
     args = parser.parse_args(argv)
@@ -992,15 +992,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             out = stack.enter_context(OutputDir(args.out, flag="--out", owned_patterns=_OUTPUT_FILES))
         campaigns = None
         if args.simulate:
-            from .campaign.store import ResultStore
-            from .verification.batches import Campaigns
-
-            executor, store = executor_from_args(args)
-            stack.callback(executor.close)
-            store = store if store is not None else ResultStore(":memory:")
-            stack.callback(store.close)
-            campaigns = Campaigns(executor, store, chunk_runs=args.chunk_runs, json_output=args.format == "json",
-                                  progress="off" if args.quiet else "auto", progress_every_s=args.progress_every)
+            campaigns = stack.enter_context(campaigns_from_args(args, json_output=args.format == "json",
+                                                                quiet=args.quiet))
         report = build_report(
             robot, box, T_values, sigma=sigma, epsilon=args.epsilon,
             bound_settings=BoundSettings(args.samples, args.starts, args.seed),

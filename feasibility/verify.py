@@ -222,22 +222,16 @@ _NO_FALSIFICATION = {"evals": 0, "worst_margin": None, "worst_state": None, "fai
 
 
 def _verify(args: argparse.Namespace) -> int:
-    from .campaign.cli import executor_from_args
+    from .campaign.cli import campaigns_from_args
 
-    executor, store = executor_from_args(args)  # bad flags and a bad store path fail before the long part
-    try:
-        return _verify_on(args, executor, store)
-    finally:
-        executor.close()
-        if store is not None:
-            store.close()
+    # bad flags and a bad store path fail before the long part; --json: no bar, progress lines on stderr
+    with campaigns_from_args(args, json_output=args.json) as campaigns:
+        return _verify_on(args, campaigns)
 
 
-def _verify_on(args: argparse.Namespace, executor: Any, store: Any) -> int:
-    from .campaign.store import ResultStore
+def _verify_on(args: argparse.Namespace, campaigns: Any) -> int:
     from .cli import load_config, robot_and_box
     from .verification import VerificationContext, validated_set, verify_set
-    from .verification.batches import Campaigns
 
     if args.reference_speed:
         if args.set not in (None, "sound"):
@@ -254,9 +248,6 @@ def _verify_on(args: argparse.Namespace, executor: Any, store: Any) -> int:
     gains = run_gains(robot, args.T, **_gains_overrides(args))
     say = (lambda m: None) if args.json else (lambda m: print(f"... {m}", file=sys.stderr))
     ctx = VerificationContext.build(robot, args.T, box=box, gains=gains, margin_s=args.margin, progress=say)
-    campaigns = Campaigns(executor, store if store is not None else ResultStore(":memory:"),
-                          chunk_runs=args.chunk_runs, json_output=args.json,  # --json: lines on stderr, no bar
-                          progress_every_s=args.progress_every)
     ctx = ctx.with_campaigns(campaigns)
     d_bar = args.d_bar
     if row is not None and d_bar is None and args.disturbance == "dbar":

@@ -30,7 +30,7 @@ import numpy as np
 from ..cli import add_robot_arguments, dump_json, load_config, progress_printer, robot_and_box, run_cli
 from ..errors import InputError
 
-__all__ = ["main", "theorem2_counts", "add_executor_arguments", "executor_from_args"]
+__all__ = ["main", "theorem2_counts", "add_executor_arguments", "executor_from_args", "campaigns_from_args"]
 
 
 def add_executor_arguments(p: Any) -> None:
@@ -84,6 +84,28 @@ def executor_from_args(args: argparse.Namespace) -> tuple[Any, Any]:
             store.close()
         raise
     return executor, store
+
+
+def campaigns_from_args(args: argparse.Namespace, *, json_output: bool = False, quiet: bool = False) -> Any:
+    """The :class:`~feasibility.verification.batches.Campaigns` that :func:`add_executor_arguments`' flags name.
+
+    Use it as a context manager: leaving it closes the executor and the
+    store (an in-memory one without ``--store``).
+
+    Parameters
+    ----------
+    args
+        Parsed arguments.
+    json_output
+        The command prints JSON (no bar; progress lines on standard error).
+    quiet
+        No progress at all.
+    """
+    from ..verification.batches import Campaigns
+
+    executor, store = executor_from_args(args)
+    return Campaigns(executor, store, chunk_runs=args.chunk_runs, json_output=json_output,
+                     progress="off" if quiet else "auto", progress_every_s=args.progress_every)
 
 
 def theorem2_counts(result: Any, epsilon: float) -> dict[str, int]:

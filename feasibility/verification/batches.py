@@ -47,7 +47,8 @@ class Campaigns:
     executor
         A :class:`feasibility.campaign.executor.Executor`.
     store
-        A :class:`feasibility.campaign.store.ResultStore` (in memory: nothing kept).
+        A :class:`feasibility.campaign.store.ResultStore`; ``None``: one in
+        memory (nothing kept).
     chunk_runs
         Runs per chunk (default :data:`feasibility.campaign.runner.DEFAULT_CHUNK_RUNS`).
     progress
@@ -62,12 +63,31 @@ class Campaigns:
     """
 
     executor: Any
-    store: Any
+    store: Any = None
     chunk_runs: int | None = None
     progress: str = "auto"
     json_output: bool = False
     progress_every_s: float = 10.0
     batches: list[dict[str, Any]] = field(default_factory=list, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.store is None:
+            from ..campaign.store import ResultStore
+
+            self.store = ResultStore(":memory:")
+
+    def close(self) -> None:
+        """Close the executor and the store."""
+        try:
+            self.executor.close()
+        finally:
+            self.store.close()
+
+    def __enter__(self) -> "Campaigns":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     def simulator(self, simulator: Any, robot: Any, box: Any, gains: Any, q_star: np.ndarray,
                   disturbance: Any = None) -> "CampaignSimulator":

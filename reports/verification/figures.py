@@ -165,20 +165,12 @@ def main() -> int:
     p.add_argument("--no-maps", action="store_true")
     p.add_argument("--maps-only", action="store_true", help="compute and draw the outcome maps only")
     p.add_argument("--no-curves", action="store_true")
-    from feasibility.campaign.cli import add_executor_arguments, executor_from_args
-    from feasibility.campaign.store import ResultStore
-    from feasibility.verification.batches import Campaigns
+    from feasibility.campaign.cli import add_executor_arguments, campaigns_from_args
 
     add_executor_arguments(p.add_argument_group("where the outcome maps' runs go"))
     a = p.parse_args()
-    executor, store = executor_from_args(a)
-    campaigns = Campaigns(executor, store if store is not None else ResultStore(":memory:"), chunk_runs=a.chunk_runs,
-                          progress_every_s=a.progress_every)
-    try:
+    with campaigns_from_args(a) as campaigns:
         return _main(a, campaigns)
-    finally:
-        executor.close()
-        campaigns.store.close()
 
 
 def _main(a: argparse.Namespace, campaigns) -> int:
