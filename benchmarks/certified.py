@@ -37,10 +37,11 @@ QUANTITIES = ("G_max", "M_max", "C_max", "M_min")
 METHODS = {
     "second-order": CertifySettings(),
     "second-order-centred": CertifySettings(loewner=()),
-    "first-order": CertifySettings(model="first-order"),
+    "second-order-unfolding": CertifySettings(sextic=False),
+    "first-order": CertifySettings(model="first-order", sextic=False),
 }
 #: Bounds on which a method differs from ``second-order`` (it is run only on those)
-ONLY_ON = {"second-order-centred": ("M_min",)}
+ONLY_ON = {"second-order-centred": ("M_min",), "second-order-unfolding": ("C_max",)}
 
 
 def gap_at(history: tuple[tuple[float, float], ...], t: float) -> float | None:

@@ -56,6 +56,7 @@ factorisation) is invariant under rigid motions. That joint is fixed at 0
 from __future__ import annotations
 
 import dataclasses
+import functools
 import heapq
 import itertools
 import logging
@@ -249,6 +250,11 @@ class CertifySettings:
         the positive semidefinite part of :math:`\\pm Q_i`, times
         :math:`r_i^2/2`, is added to every vertex matrix (see the derivation
         page). Measured to help :math:`\\underline M` only.
+    sextic
+        Refine the :math:`\\overline C` bound of boxes near the threshold with
+        the sextic form of the slice tensor (:func:`_sextic_norm_upper`),
+        1 to 6% above the tensor norm at the measured maximisers against 15 to
+        30% for the unfolding norms, at some 30 times their cost.
     """
 
     batch: int = 256
@@ -260,6 +266,7 @@ class CertifySettings:
     history_every_s: float = 1.0
     model: str = "second-order"
     loewner: tuple[str, ...] = ("M_min",)
+    sextic: bool = True
 
 
 # --- rigorous eigenvalue bounds of float symmetric matrices -------------------------
@@ -637,8 +644,12 @@ class _Quantity:
         """A witness configuration ``q`` (and velocity ``v``) as a point of the search."""
         return np.asarray(q, float)[list(self.emb.dims)]
 
-    def upper(self, centre: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rigorous upper bounds of the maximised quantity on boxes; and split scores ``(N, d)``."""
+    def upper(self, centre: np.ndarray, radius: np.ndarray, threshold: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
+        """Rigorous upper bounds of the maximised quantity on boxes; and split scores ``(N, d)``.
+
+        ``threshold``: the search's set-aside threshold; a quantity may spend
+        more on the boxes whose bound it can bring below it.
+        """
         raise NotImplementedError
 
     def value(self, x: np.ndarray) -> np.ndarray:
@@ -687,7 +698,7 @@ class _Eigen(_Quantity):
         err = np.einsum("nd,ndij->nij", w, B + _gamma(d + 3) * np.abs(P))
         return sgn * S, SAFE * SAFE * err + TINY
 
-    def upper(self, centre, radius):
+    def upper(self, centre, radius, threshold=math.inf):
         N, n = centre.shape[0], self.n
         A = self.model.affine(centre, radius)
         Mc = A.c.reshape(N, n, n)
@@ -748,7 +759,7 @@ class _Gravity(_Quantity):
     def method(self) -> str:
         return self.model.method + ", vertex maximisation of the Euclidean norm"
 
-    def upper(self, centre, radius):
+    def upper(self, centre, radius, threshold=math.inf):
         A = self.model.affine(centre, radius)
         if self.d == 0:
             norms = np.sqrt(np.sum(A.c * A.c, axis=1))
@@ -788,6 +799,61 @@ def _unfold_norm_upper(T: np.ndarray) -> np.ndarray:
     # each Gram entry is a sum of n^2 rounded products: error <= gamma |T||T| <= gamma ||T||_F^2
     lam = lmax + eps + _gamma(n * n + 1) * SAFE * fro2[..., None]
     return SAFE * np.sqrt(np.maximum(np.min(lam, axis=-1), 0.0)) + TINY
+
+
+@functools.lru_cache(maxsize=None)
+def _multisets3(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The index triples ``a <= b <= c`` of ``range(n)`` and how many orderings each has."""
+    trip = np.array([t for t in itertools.combinations_with_replacement(range(n), 3)], dtype=int)
+    mult = np.array([6 // math.prod(math.factorial(t.count(x)) for x in set(t)) for t in map(tuple, trip)], float)
+    return trip, mult
+
+
+#: Largest measured ratio of the smallest unfolding norm to the tensor norm of the Coriolis slices
+#: (1.30 at 3000 seeded UR5e configurations, 1.26 on iiwa14, 1.17 on FR3): a box whose
+#: unfolding bound, divided by it, is still above the threshold is not refined. Neither constant bears on soundness.
+UNFOLD_EXCESS = 1.3
+#: Typical excess of the sextic bound over the tensor norm at those configurations (1 to 4%)
+SEXTIC_EXCESS = 1.04
+
+
+def _sextic_norm_upper(T: np.ndarray) -> np.ndarray:
+    """Rigorous upper bound of :math:`\\|T\\|_\\sigma` for float tensors ``(..., k, i, j)`` from the sextic form.
+
+    With :math:`A(u) = \\sum_k u_k C_k`, :math:`\\|T\\|_\\sigma = \\max_{\\|u\\|=1}\\|A(u)\\|_2` and
+    :math:`\\|A\\|_2^6 \\le \\operatorname{tr}((A^\\top A)^3) = \\|A A^\\top A\\|_F^2`.
+    :math:`A A^\\top A = \\sum_{abc} u_a u_b u_c H_{abc}`, :math:`H_{abc} = C_a C_b^\\top C_c`, is
+    linear in :math:`u \\otimes u \\otimes u` (unit, symmetric), so with :math:`H` averaged over
+    the orderings of :math:`(a, b, c)`, :math:`\\|T\\|_\\sigma^6 \\le \\lambda_{\\max}(K)`,
+    :math:`K = \\sum_{abc} \\operatorname{vec} H_{abc} \\operatorname{vec} H_{abc}^\\top`
+    (:math:`n^2 \\times n^2`). Float errors: :math:`|\\hat H - H| \\le \\gamma_{3n+10}\\,\\overline H`
+    with :math:`\\overline H` the same products of :math:`|C_k|`; then
+    :math:`\\|\\hat K - K\\|_2 \\le \\epsilon(2F + \\epsilon) + \\gamma_{m}F^2`,
+    :math:`F = \\|\\overline H\\|_F`, :math:`\\epsilon = \\gamma_{3n+10} F`.
+    """
+    shape = T.shape[:-3]
+    n = T.shape[-1]
+    C = T.reshape((-1, n, n, n))
+    chunk = max(1, 2**22 // n**5)  # H holds n^5 floats a tensor
+    if C.shape[0] > chunk:
+        return np.concatenate([_sextic_norm_upper(C[i:i + chunk]) for i in range(0, C.shape[0], chunk)]).reshape(shape)
+    trip, mult = _multisets3(n)
+    w = np.sqrt(mult)
+
+    a, b, c = trip.T
+    P = C[:, :, None] @ np.swapaxes(C, -1, -2)[:, None]  # (N, a, b, i, k): C_a C_b^T
+    H = P[:, :, :, None] @ C[:, None, None]  # (N, a, b, c, i, l): C_a C_b^T C_c
+    Hs = (H[:, a, b, c] + H[:, a, c, b] + H[:, b, a, c] + H[:, b, c, a] + H[:, c, a, b] + H[:, c, b, a]) / 6.0
+    Hs = Hs.reshape(C.shape[0], len(trip), n * n) * w[None, :, None]
+    K = np.swapaxes(Hs, -1, -2) @ Hs
+    # sum over all orderings of ||C_a||_F^2 ||C_b||_F^2 ||C_c||_F^2 bounds ||H-bar||_F^2 (Frobenius submultiplicative)
+    F = SAFE * np.sum(C * C, axis=(1, 2, 3)) ** 1.5
+    eps_h = _gamma(3 * n + 10) * SAFE * F
+    err_k = eps_h * (2.0 * F + eps_h) + _gamma(len(trip) + 2) * SAFE * F * F
+    _, lmax, eps, _ = eig_bounds(K)
+    lam = SAFE * (np.maximum(lmax, 0.0) + eps + err_k)
+    out = SAFE * lam ** (1.0 / 6.0) * (1.0 + 4 * _U) + TINY
+    return out.reshape(shape)
 
 
 def _tensor_majorant_norm(E: np.ndarray) -> np.ndarray:
@@ -839,14 +905,11 @@ class _Coriolis(_Quantity):
 
     @property
     def method(self) -> str:
-        return self.model.method + ", vertex maximisation, unfolding norms of the slice tensor"
+        return self.model.method + ", vertex maximisation, unfolding norms of the slice tensor" + (
+            ", sextic form near the threshold" if self.settings.sextic else "")
 
-    def upper(self, centre, radius):
-        # boxes in chunks: the vertex tensors of a whole batch would not stay in cache
-        chunk = max(1, 2**20 // (max(self.signs.shape[0], 1) * self.n**3))
-        if centre.shape[0] > chunk:
-            parts = [self.upper(centre[i:i + chunk], radius[i:i + chunk]) for i in range(0, centre.shape[0], chunk)]
-            return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+    def _vertex_tensors(self, centre: np.ndarray, radius: np.ndarray) -> tuple[AffineForm, np.ndarray, np.ndarray]:
+        """The model, the float vertex tensors ``(N, V, k, i, j)`` of its affine part and the remainder ``(N, k, i, j)``."""
         N, n = centre.shape[0], self.n
         A = self.model.affine(centre, radius)
         e = A.e.reshape(N, n, n, n)
@@ -854,14 +917,54 @@ class _Coriolis(_Quantity):
             off, err = _vertex_offsets(A, radius, self.signs)
             Tv = A.c[:, None, :] + off
             e = e + (err + _U * (np.abs(A.c) + np.max(np.abs(Tv), axis=1))).reshape(e.shape)
-            bound = np.max(_unfold_norm_upper(Tv.reshape(N, -1, n, n, n)), axis=1)
-        else:
-            bound = _unfold_norm_upper(A.c.reshape(N, n, n, n))
-            if self.d:
-                e = e + _spread(A, radius).reshape(e.shape)
-        ub = up(up(SAFE * (bound + _tensor_majorant_norm(e))))
+            return A, Tv.reshape(N, -1, n, n, n), e
+        if self.d:
+            e = e + _spread(A, radius).reshape(e.shape)
+        return A, A.c.reshape(N, 1, n, n, n), e
+
+    def upper(self, centre, radius, threshold=math.inf):
+        # boxes in chunks: the vertex tensors of a whole batch would not stay in cache
+        chunk = max(1, 2**20 // (max(self.signs.shape[0], 1) * self.n**3))
+        if centre.shape[0] > chunk:
+            parts = [self.upper(centre[i:i + chunk], radius[i:i + chunk], threshold)
+                     for i in range(0, centre.shape[0], chunk)]
+            return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+        N = centre.shape[0]
+        A, Tv, e = self._vertex_tensors(centre, radius)
+        per_vertex = _unfold_norm_upper(Tv)
+        rem = _tensor_majorant_norm(e)
+        if self.settings.sextic and np.isfinite(threshold):
+            per_vertex = self._sharpen(A, Tv, per_vertex, rem, threshold)
+        ub = up(up(SAFE * (np.max(per_vertex, axis=1) + rem)))
         score = self._score(A, radius) if self.d else np.zeros((N, 0))
         return np.where(np.isnan(ub), np.inf, ub), score
+
+    def _sharpen(self, A: AffineForm, Tv: np.ndarray, per_vertex: np.ndarray, rem: np.ndarray,
+                 threshold: float) -> np.ndarray:
+        """The sextic-form bound (:func:`_sextic_norm_upper`) on the vertices that keep a box above ``threshold``.
+
+        It costs some 30 times the unfolding bound per vertex tensor, so it is
+        spent only on boxes that it is likely to set aside: those whose
+        unfolding bound, scaled by the ratio of the tensor norm (alternating
+        power method) to the unfolding bound at the box centre and by
+        :data:`SEXTIC_EXCESS`, would be below ``threshold``. The prediction
+        only chooses where to spend; every bound kept is rigorous.
+        """
+        top = np.max(per_vertex, axis=1)
+        pick = np.flatnonzero((top + rem > threshold) & (top / UNFOLD_EXCESS + rem <= threshold))
+        if not pick.size:
+            return per_vertex
+        Tc = A.c[pick].reshape(-1, self.n, self.n, self.n)
+        share = np.clip(_hopm(Tc, iters=10)[0] / _unfold_norm_upper(Tc), 1.0 / UNFOLD_EXCESS, 1.0)
+        pick = pick[top[pick] * share * SEXTIC_EXCESS + rem[pick] <= threshold]
+        if not pick.size:
+            return per_vertex
+        out = per_vertex.copy()
+        sub = out[pick]
+        above = sub > (threshold - rem[pick])[:, None]
+        sub[above] = np.minimum(sub[above], _sextic_norm_upper(Tv[pick][above]))
+        out[pick] = sub
+        return out
 
     def slices(self, x: np.ndarray) -> np.ndarray:
         """Float slices ``(N, k, i, j)`` of :math:`C(q, e_k)` at points ``(N, d_q)``."""
@@ -948,7 +1051,7 @@ class _CoriolisSphere(_Coriolis):
         out[rows, cols, free[:, None, :]] += self.vsigns[None] * vr_free[:, None, :]
         return out
 
-    def upper(self, centre, radius):
+    def upper(self, centre, radius, threshold=math.inf):
         chunk = max(1, 65536 // (self.qsigns.shape[0] * self.vsigns.shape[0]))
         if centre.shape[0] > chunk:
             parts = [self.upper(centre[i:i + chunk], radius[i:i + chunk]) for i in range(0, centre.shape[0], chunk)]
@@ -1080,11 +1183,12 @@ def _branch_and_bound(problem: _Quantity, roots: list[tuple[np.ndarray, np.ndarr
     best = int(np.argmax(vals))
     L, Lq = float(vals[best]), Q[best].copy()
 
-    def bound_boxes(blo: np.ndarray, bhi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def bound_boxes(blo: np.ndarray, bhi: np.ndarray, threshold: float = math.inf
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         centre = 0.5 * blo + 0.5 * bhi
         centre = np.clip(centre, blo, bhi)
         radius = np.maximum(up(bhi - centre), up(centre - blo)) if d else np.zeros((blo.shape[0], 0))
-        ub, score = problem.upper(centre, radius)
+        ub, score = problem.upper(centre, radius, threshold)
         return ub, score, centre, radius
 
     rlo = np.array([r[0] for r in roots]).reshape(len(roots), d)
@@ -1138,7 +1242,7 @@ def _branch_and_bound(problem: _Quantity, roots: list[tuple[np.ndarray, np.ndarr
         idx = np.arange(len(k))
         chi[idx, k] = mid
         clo[len(k) + idx, k] = mid
-        ub, score, centres, _ = bound_boxes(clo, chi)
+        ub, score, centres, _ = bound_boxes(clo, chi, threshold)
         ub = np.minimum(ub, np.concatenate([parent_ub, parent_ub]))
         boxes += len(ub)
         vals = problem.value(centres)

@@ -38,7 +38,7 @@ from . import conditions, plotting
 from .diagnosis import Diagnosis, diagnose, scaled_box
 from .bounds import BoundSettings, DynamicsBounds, compute_bounds, format_bounds
 from .box import ConstraintBox
-from .certified import certify_bounds
+from .certified import TARGET_GAPS, certify_bounds
 from .cli import add_robot_arguments, dump_json, load_config, progress_printer, robot_and_box, run_cli
 from .dynamics import Dynamics
 from .errors import FeasibilityError, InfeasibleError, InputError
@@ -461,12 +461,14 @@ def _simulated(robot: Robot, box: ConstraintBox, system: conditions.SystemBounds
 def _certified_part(dyn: Dynamics, box: ConstraintBox, bounds: DynamicsBounds, base: Sequence[TPoint],
                     sigma: str, budget_s: float, say: Callable[[str], None]) -> dict[str, Any]:
     say(f"certified enclosures (budget {budget_s:g} s per bound)")
-    cert = certify_bounds(dyn, box, bounds, budget_s=budget_s, progress=say)
+    # each search stops at its bound's target gap (as `feasibility.bounds --certified` does)
+    cert = certify_bounds(dyn, box, bounds, budget_s=budget_s, rel_gap=TARGET_GAPS, progress=say)
     names = ("M_max", "M_min", "C_max", "G_max", "F_max")
     out: dict[str, Any] = {
         "bounds": {name: c.to_dict() for name, c in cert.items()},
         "all_certified": all(c.certified for c in cert.values()),
         "all_converged": all(cert[name].certified and cert[name].converged for name in names),
+        "target_gaps": dict(TARGET_GAPS),
     }
     if not out["all_converged"]:
         missing = [f"{name} (gap {cert[name].gap:.2%})" for name in names
@@ -674,7 +676,9 @@ def _sections(report: FeasibilityReport) -> list[tuple[str, list[str]]]:
                      + (["TABLE", _markdown_table(["T [s]", "set", "passed/runs"], body)] if body else [])))
     if report.certified is not None:
         c = report.certified
-        lines = [f"all bounds certified: {c['all_certified']}; all converged within the budget: {c['all_converged']}"]
+        lines = [f"all bounds certified: {c['all_certified']}; all converged within the budget: {c['all_converged']}",
+                 "targets: " + ", ".join(f"{k} {v:g}" for k, v in c["target_gaps"].items())
+                 + " (relative gap; for M_min the proven lower end's shortfall from the attained value)"]
         if c.get("note"):
             lines.append(c["note"])
         for name, d in c["bounds"].items():
@@ -688,10 +692,12 @@ def _sections(report: FeasibilityReport) -> list[tuple[str, list[str]]]:
                              f"{snd.get('radius_deg', 0.0):.2f} deg, u_min {snd.get('u_min_Nm', 0.0):.2f} N m")
             else:
                 lines.append(f"T = {p['T_s']:g} s from certified upper ends: infeasible: {p['error']}")
-        for mv in c.get("moves", []):
-            parts = [f"{key.split('_')[0] if key != 'u_min_Nm' else 'u_min'} {_fmt(v['sampled'], 2)} → {_fmt(v['certified'], 2)}"
-                     for key, v in mv.items() if key != "T_s"]
-            lines.append(f"T = {mv['T_s']:g} s, sampled bounds → certified ends: " + ", ".join(parts))
+        if c.get("moves"):
+            keys = ("radius_deg", "u_min_Nm", "d_bar_Nm")
+            body = [[f"{mv['T_s']:g}"] + [f"{_fmt(mv[k]['sampled'], 2)} → {_fmt(mv[k]['certified'], 2)}" for k in keys]
+                    for mv in c["moves"]]
+            lines += ["Table II from the sampled bounds → from the certified ends:", "TABLE",
+                      _markdown_table(["T [s]", "radius [deg]", "u_min [N m]", "d̄ [N m]"], body)]
         secs.append(("Certified mode", lines))
     if report.audit is not None:
         secs.extend(_audit_sections(report, report.audit))

@@ -23,7 +23,10 @@ from feasibility.certified import (
     CertifiedBound,
     CertifySettings,
     _Builder,
+    _hopm,
     _psd_part,
+    _sextic_norm_upper,
+    _unfold_norm_upper,
     certify_bounds,
     eig_bounds,
     extreme_eig_perturbed,
@@ -326,6 +329,76 @@ def test_coriolis_bound_without_vertices_holds_for_dense_samples() -> None:
     for i in range(3):
         x = centre[i] + 0.1 * rng.uniform(-1, 1, (2000, q.d))
         assert np.all(q.value(x) <= ub[i])
+
+
+def test_sextic_tensor_norm_bound_is_exact_for_rank_one_tensors() -> None:
+    # T_kij = v_k y_i x_j has the tensor norm |v||y||x| (closed form); the sextic bound is then exact
+    # up to its rounding allowance, and the unfolding norms are exact as well.
+    rng = np.random.default_rng(5)
+    for n in (2, 5, 7):
+        v, y, x = rng.normal(size=(3, n))
+        T = np.einsum("k,i,j->kij", v, y, x)
+        exact = np.linalg.norm(v) * np.linalg.norm(y) * np.linalg.norm(x)
+        b = float(_sextic_norm_upper(T[None])[0])
+        assert exact <= b <= exact * (1 + 1e-9), (n, b, exact)
+
+
+def test_sextic_tensor_norm_bound_holds_against_a_dense_search() -> None:
+    # Two joints: the tensor norm is max over the unit circle of ||sum_k u_k C_k||_2, found on a grid of
+    # 20 001 angles (error O(h^2) below the maximum); three and six joints: the alternating power method
+    # from 20 starts (a local maximum, so a lower estimate). The bound is never below either.
+    rng = np.random.default_rng(6)
+    th = np.linspace(0.0, np.pi, 20001)
+    U = np.stack([np.cos(th), np.sin(th)], axis=1)
+    for _ in range(20):
+        T = rng.normal(size=(2, 2, 2))
+        grid = np.max(np.linalg.norm(np.einsum("kij,mk->mij", T, U), ord=2, axis=(1, 2)))
+        assert _sextic_norm_upper(T[None])[0] >= grid
+    for n in (3, 6):
+        T = rng.normal(size=(10, n, n, n))
+        U = rng.normal(size=(20000, n))
+        U /= np.linalg.norm(U, axis=1, keepdims=True)
+        sampled = np.max(np.linalg.norm(np.einsum("tkij,mk->tmij", T, U), ord=2, axis=(2, 3)), axis=1)
+        best = np.maximum(sampled, _hopm(T, iters=200)[0])
+        assert np.all(_sextic_norm_upper(T) >= best)
+
+
+@pytest.mark.parametrize("robot", ["iiwa14", "ur5e"])
+def test_sextic_bound_is_near_the_tensor_norm_of_the_coriolis_slices(robot: str) -> None:
+    # At the 20 of 2000 seeded configurations with the largest ||C||, the sextic bound exceeds the
+    # alternating power method's value (an attained lower end) by at most 8%; the unfolding norms by
+    # at least 12% (15 to 30% measured, the floor that kept C_max above its 5% target).
+    dyn = load_dynamics(robot)
+    box = box_for(dyn.robot)
+    rng = np.random.default_rng(12)
+    n, N = dyn.n, 2000
+    Q = rng.uniform(box.theta_min, box.theta_max, (N, n))
+    # slice k of C(q, .) is C(q, e_k): column (b*n + k)*n + j of the mapped call holds C(q_b, e_k)[:, j]
+    out = np.array(dyn.C.map(N * n)(np.repeat(Q, n, axis=0).T, np.tile(np.eye(n), (N, 1)).T))
+    T = out.reshape(n, N, n, n).transpose(1, 2, 0, 3)  # (N, k, i, j)
+    val = _hopm(T, iters=300)[0]
+    top = np.argsort(-val)[:20]
+    sextic = _sextic_norm_upper(T[top])
+    assert np.all(sextic >= val[top])
+    assert np.max(sextic / val[top]) <= 1.08
+    assert np.min(_unfold_norm_upper(T[top]) / val[top]) >= 1.12
+
+
+def test_refined_coriolis_box_bound_is_sharper_and_holds_for_dense_samples() -> None:
+    # The sextic refinement of one C_max bounding step on seeded iiwa14 boxes of half-width 0.05 rad:
+    # tighter than the unfolding bound, and no alternating-power value at 2000 seeded points of the
+    # box exceeds it.
+    dyn = load_dynamics("iiwa14")
+    q = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(), lambda msg: None).coriolis().quantity
+    rng = np.random.default_rng(17)
+    centre = rng.uniform(-1.5, 1.5, (4, q.d))
+    radius = np.full((4, q.d), 0.05)
+    ub, _ = q.upper(centre, radius)
+    for i in range(4):
+        refined = q.upper(centre[i:i + 1], radius[i:i + 1], float(ub[i]) * (1 - 1e-9))[0][0]
+        assert refined < ub[i]
+        x = centre[i] + radius[i] * rng.uniform(-1, 1, (2000, q.d))
+        assert np.all(q.value(x) <= refined), (float(q.value(x).max()), float(refined))
 
 
 def test_bounds_cli_json_has_the_certified_fields() -> None:

@@ -225,11 +225,12 @@ def test_user_epsilon_replaces_the_paper_gains() -> None:
 
 
 def test_certified_mode_r2() -> None:
-    # R2 enclosures are tight (issue target: relative width <= 1e-3), so the certified
-    # quantities sit within a fraction of a newton-metre of the ordinary ones.
+    # Every R2 search reaches its target gap (TARGET_GAPS) within 5 s, so Theorem 1 runs on the
+    # certified ends, and the report shows how Table II moves from the sampled bounds to them.
     rep = build_report(Robot.from_name("r2"), bound_settings=FAST, certified=True, budget_s=5.0)
     cert = rep.certified
-    assert cert is not None and cert["all_certified"]
+    assert cert is not None and cert["all_certified"] and cert["all_converged"]
+    assert cert["target_gaps"]["C_max"] == 0.05
     for name, b in cert["bounds"].items():
         lo, hi = b["enclosure"]
         assert lo <= getattr(rep.bounds, name).value * (1 + 1e-12) and getattr(rep.bounds, name).value <= hi * (1 + 1e-12)
@@ -238,7 +239,13 @@ def test_certified_mode_r2() -> None:
         # larger M_max, C_max, G_max shrink the margin: u_min grows, d_bar shrinks
         assert certified["u_min_Nm"] >= ordinary.theorem1.u_min - 1e-9
         assert certified["d_bar_Nm"] <= ordinary.theorem1.d_bar + 1e-9
-    assert "Certified mode" in render(rep, "text")
+    for move, ordinary, certified in zip(cert["moves"], rep.points, cert["theorem1"]):
+        assert move["T_s"] == ordinary.T_s
+        assert move["radius_deg"]["sampled"] == ordinary.to_dict()["radius_deg"]
+        assert move["radius_deg"]["certified"] == certified["radius_deg"]
+        assert move["radius_deg"]["certified"] <= move["radius_deg"]["sampled"] + 1e-9
+    text = render(rep, "text")
+    assert "Certified mode" in text and "Table II from the sampled bounds → from the certified ends" in text
 
 
 def test_simulated_section_counts_runs_of_each_set() -> None:
