@@ -274,6 +274,31 @@ def test_no_sampled_value_beyond_the_proven_end(robot: str) -> None:
         assert b.certified or math.isinf(b.proven)
 
 
+@pytest.mark.slow
+def test_ur5e_coriolis_enclosure_through_the_sextic_form_holds_for_samples() -> None:
+    # C_max on UR5e to its 5% target: the unfolding norms alone stop at 16.9% (their floor at the
+    # maximiser, benchmarks/certified.py), so a gap below 16% means the sextic form set boxes aside.
+    # No ||C(q, v)|| at 100 000 seeded configurations and unit velocities exceeds the proven end, nor
+    # the tensor norm (alternating power method) at the witness and 20 000 configurations within 0.1 rad
+    # of it, the largest of which is at least the attained end.
+    dyn = load_dynamics("ur5e")
+    box = box_for(dyn.robot)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = certify_bounds(dyn, box, budget_s=90.0, rel_gap={"C_max": 0.05}, names=("C_max",))
+    b = res["C_max"]
+    print(f"\nur5e C_max {b.enclosure}, gap {b.gap:.3f}, {b.boxes} boxes, {b.time_s:.1f} s")
+    assert b.certified and b.gap < 0.16
+    assert np.all(_sample_values(dyn, box, np.random.default_rng(2025))["C_max"] <= b.enclosure[1])
+    n, N = dyn.n, 20000
+    rng = np.random.default_rng(2026)
+    Q = np.clip(b.witness_q + rng.uniform(-0.1, 0.1, (N, n)), box.theta_min, box.theta_max)
+    Q[0] = b.witness_q  # the attained end is a rigorous lower bound of the value there
+    out = np.array(dyn.C.map(N * n)(np.repeat(Q, n, axis=0).T, np.tile(np.eye(n), (N, 1)).T))
+    tau = _hopm(out.reshape(n, N, n, n).transpose(1, 2, 0, 3), iters=100)[0]
+    assert b.enclosure[0] <= tau.max() * (1 + 1e-9) and np.all(tau <= b.enclosure[1])
+
+
 def test_short_budget_warns_and_keeps_a_rigorous_upper_end() -> None:
     dyn = load_dynamics("iiwa14")
     with pytest.warns(UserWarning, match="time budget"):
