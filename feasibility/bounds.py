@@ -532,6 +532,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rel-gap", type=float, default=None,
                         help="relative gap at which each certified search stops (default: 1%% for M_max and G_max, "
                              "5%% for C_max, 50%% for M_min)")
+    parser.add_argument("--processes", type=int, default=1,
+                        help="processes bounding the boxes of the certified search (forked; same result)")
     args = parser.parse_args(argv)
     if args.certified:
         from .errors import InputError
@@ -540,6 +542,8 @@ def main(argv: list[str] | None = None) -> int:
             raise InputError("--budget-s", args.budget_s, "give a positive time budget in seconds, e.g. --budget-s 60")
         if args.rel_gap is not None and not args.rel_gap > 0:
             raise InputError("--rel-gap", args.rel_gap, "give a positive relative gap, e.g. --rel-gap 0.01")
+        if not args.processes >= 1:
+            raise InputError("--processes", args.processes, "give at least 1 process, e.g. --processes 2")
     config = load_config(args.config)
     robot, box = robot_and_box(args, config)
     say = progress_printer(True)
@@ -549,10 +553,11 @@ def main(argv: list[str] | None = None) -> int:
     data = bounds.to_dict()
     text = format_bounds(bounds)
     if args.certified:
-        from .certified import TARGET_GAPS, certify_bounds, format_certified
+        from .certified import TARGET_GAPS, CertifySettings, certify_bounds, format_certified
 
         rel_gap = TARGET_GAPS if args.rel_gap is None else args.rel_gap
-        cert = certify_bounds(dyn, box, bounds, budget_s=args.budget_s, rel_gap=rel_gap, progress=say)
+        cert = certify_bounds(dyn, box, bounds, budget_s=args.budget_s, rel_gap=rel_gap, progress=say,
+                              settings=CertifySettings(processes=args.processes))
         for name, c in cert.items():
             entry = data["bounds"][name]
             entry["sampled_time_s"] = entry.pop("time_s")

@@ -61,6 +61,7 @@ import heapq
 import itertools
 import logging
 import math
+import multiprocessing
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -68,6 +69,7 @@ from typing import Any, Callable, Mapping
 
 import casadi as ca
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ._arrays import readonly_vector as _ro
 from .box import ConstraintBox
@@ -255,6 +257,11 @@ class CertifySettings:
         the sextic form of the slice tensor (:func:`_sextic_norm_upper`),
         1 to 6% above the tensor norm at the measured maximisers against 15 to
         30% for the unfolding norms, at some 30 times their cost.
+    processes
+        Processes that bound the boxes of each batch (the search itself stays
+        in one process, so the result does not depend on this number up to
+        float rounding). Above 1 the extra processes are forked (Linux,
+        macOS); where ``fork`` is not available the search runs in one.
     """
 
     batch: int = 256
@@ -267,6 +274,7 @@ class CertifySettings:
     model: str = "second-order"
     loewner: tuple[str, ...] = ("M_min",)
     sextic: bool = True
+    processes: int = 1
 
 
 # --- rigorous eigenvalue bounds of float symmetric matrices -------------------------
@@ -1167,9 +1175,93 @@ class _Outcome:
     history: list[tuple[float, float]]
 
 
+def _serve(quantity: _Quantity, conn) -> None:
+    """A forked process's loop: bound the boxes it receives until it receives ``None``."""
+    try:
+        while True:
+            msg = conn.recv()
+            if msg is None:
+                return
+            try:
+                conn.send(("ok", quantity.upper(*msg)))
+            except Exception as exc:  # noqa: BLE001 - sent back and raised in the search
+                conn.send(("error", f"{type(exc).__name__}: {exc}"))
+    except (EOFError, KeyboardInterrupt):
+        return
+    finally:
+        conn.close()
+
+
+class _Bounder:
+    """``quantity.upper`` on batches of boxes, split over ``processes`` (this one and forked ones).
+
+    Each batch is cut into contiguous chunks; chunk 0 is bounded here, the
+    others in the forked processes, and the results are put back in order.
+    A context manager: leaving it stops the processes.
+    """
+
+    def __init__(self, quantity: _Quantity, processes: int) -> None:
+        self.quantity = quantity
+        self.children: list[tuple[Any, Any]] = []
+        if processes > 1:
+            try:
+                ctx = multiprocessing.get_context("fork")
+            except ValueError:
+                log.warning("no fork on this platform: the certified search runs in one process")
+                return
+            for _ in range(processes - 1):
+                parent, child = ctx.Pipe()
+                proc = ctx.Process(target=_serve, args=(quantity, child), daemon=True)
+                proc.start()
+                child.close()
+                self.children.append((proc, parent))
+
+    def __enter__(self) -> "_Bounder":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for proc, conn in self.children:
+            try:
+                conn.send(None)
+            except (BrokenPipeError, OSError):
+                pass
+        for proc, conn in self.children:
+            proc.join(timeout=5.0)
+            if proc.is_alive():
+                proc.terminate()
+            conn.close()
+        self.children = []
+
+    def __call__(self, centre: np.ndarray, radius: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+        k = len(self.children) + 1
+        if k == 1 or centre.shape[0] < 2 * k:
+            return self.quantity.upper(centre, radius, threshold)
+        cuts = np.array_split(np.arange(centre.shape[0]), k)
+        for (_, conn), idx in zip(self.children, cuts[1:]):
+            conn.send((centre[idx], radius[idx], threshold))
+        parts = [self.quantity.upper(centre[cuts[0]], radius[cuts[0]], threshold)]
+        for proc, conn in self.children:
+            status, result = conn.recv()
+            if status != "ok":
+                raise RuntimeError(f"a certified-search process failed: {result}")
+            parts.append(result)
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
 def _branch_and_bound(problem: _Quantity, roots: list[tuple[np.ndarray, np.ndarray]], budget_s: float,
                       rel_gap: float, starts: list[np.ndarray], say: Callable[[str], None]) -> _Outcome:
     """Best-first branch and bound of ``sup problem`` over the union of the ``roots`` boxes."""
+    processes = problem.settings.processes if problem.d else 1
+    if processes == 1:
+        with _Bounder(problem, 1) as bounder:
+            return _best_first(problem, roots, budget_s, rel_gap, starts, bounder)
+    # one BLAS thread a process (the forked ones inherit it): BLAS threads would compete with the processes
+    with threadpool_limits(limits=1), _Bounder(problem, processes) as bounder:
+        return _best_first(problem, roots, budget_s, rel_gap, starts, bounder)
+
+
+def _best_first(problem: _Quantity, roots: list[tuple[np.ndarray, np.ndarray]], budget_s: float,
+                rel_gap: float, starts: list[np.ndarray], bounder: _Bounder) -> _Outcome:
     start = time.perf_counter()
     d = problem.d
     settings = problem.settings
@@ -1188,7 +1280,7 @@ def _branch_and_bound(problem: _Quantity, roots: list[tuple[np.ndarray, np.ndarr
         centre = 0.5 * blo + 0.5 * bhi
         centre = np.clip(centre, blo, bhi)
         radius = np.maximum(up(bhi - centre), up(centre - blo)) if d else np.zeros((blo.shape[0], 0))
-        ub, score = problem.upper(centre, radius, threshold)
+        ub, score = bounder(centre, radius, threshold)
         return ub, score, centre, radius
 
     rlo = np.array([r[0] for r in roots]).reshape(len(roots), d)
@@ -1643,6 +1735,8 @@ def certify_bounds(
     for name in s.loewner:
         if name not in ("M_max", "M_min"):
             raise InputError("loewner", s.loewner, "give a tuple of 'M_max' and 'M_min' (or an empty tuple)")
+    if not (isinstance(s.processes, int) and s.processes >= 1):
+        raise InputError("processes", s.processes, "give a whole number of processes, at least 1")
     box = box if box is not None else dyn.robot.default_box()
     say = progress or (lambda msg: log.info(msg))
     build = _Builder(dyn, box, witnesses, s, say)

@@ -299,6 +299,19 @@ def test_ur5e_coriolis_enclosure_through_the_sextic_form_holds_for_samples() -> 
     assert b.enclosure[0] <= tau.max() * (1 + 1e-9) and np.all(tau <= b.enclosure[1])
 
 
+@pytest.mark.parametrize("robot, name, gap", [("iiwa14", "G_max", 1e-2), ("ur5e", "C_max", 0.1)])
+def test_two_processes_give_the_one_process_search(robot: str, name: str, gap: float) -> None:
+    # The search stays in one process and only the bounding of each batch is split, so two processes
+    # visit the same boxes and end at the same enclosure as one (the reference: the one-process run).
+    dyn = load_dynamics(robot)
+    box = box_for(dyn.robot)
+    runs = [certify_bounds(dyn, box, budget_s=120.0, rel_gap={name: gap}, names=(name,),
+                           settings=CertifySettings(processes=p))[name] for p in (1, 2)]
+    assert all(b.converged for b in runs)
+    assert runs[1].boxes == runs[0].boxes
+    np.testing.assert_allclose(runs[1].enclosure, runs[0].enclosure, rtol=1e-12)
+
+
 def test_short_budget_warns_and_keeps_a_rigorous_upper_end() -> None:
     dyn = load_dynamics("iiwa14")
     with pytest.warns(UserWarning, match="time budget"):
@@ -448,7 +461,7 @@ def test_bounds_cli_json_has_the_certified_fields() -> None:
     assert data["bounds"]["M_max"]["converged"] and data["bounds"]["M_max"]["gap"] <= TARGET_GAPS["M_max"]
 
 
-@pytest.mark.parametrize("flag, value", [("--budget-s", "0"), ("--rel-gap", "-1")])
+@pytest.mark.parametrize("flag, value", [("--budget-s", "0"), ("--rel-gap", "-1"), ("--processes", "0")])
 def test_bounds_cli_rejects_bad_certified_flags(flag: str, value: str, capsys) -> None:
     from feasibility.bounds import main
     from feasibility.cli import run_cli
@@ -460,7 +473,8 @@ def test_bounds_cli_rejects_bad_certified_flags(flag: str, value: str, capsys) -
 
 @pytest.mark.parametrize("kwargs", [{"budget_s": 0.0}, {"rel_gap": -1.0}, {"names": ("M_sup",)},
                                     {"settings": CertifySettings(model="third-order")},
-                                    {"settings": CertifySettings(loewner=("C_max",))}])
+                                    {"settings": CertifySettings(loewner=("C_max",))},
+                                    {"settings": CertifySettings(processes=0)}])
 def test_bad_settings_are_rejected(kwargs) -> None:
     with pytest.raises(InputError):
         certify_bounds(load_dynamics("r2"), **kwargs)
