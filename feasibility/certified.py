@@ -652,11 +652,14 @@ class _Quantity:
         """A witness configuration ``q`` (and velocity ``v``) as a point of the search."""
         return np.asarray(q, float)[list(self.emb.dims)]
 
-    def upper(self, centre: np.ndarray, radius: np.ndarray, threshold: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
+    def upper(self, centre: np.ndarray, radius: np.ndarray, threshold: float = math.inf,
+              values: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Rigorous upper bounds of the maximised quantity on boxes; and split scores ``(N, d)``.
 
-        ``threshold``: the search's set-aside threshold; a quantity may spend
-        more on the boxes whose bound it can bring below it.
+        ``threshold``: the search's set-aside threshold, and ``values``: the
+        float values (:meth:`value`) at the centres, if known; a quantity may
+        spend more on the boxes whose bound it can likely bring below the
+        threshold.
         """
         raise NotImplementedError
 
@@ -706,7 +709,7 @@ class _Eigen(_Quantity):
         err = np.einsum("nd,ndij->nij", w, B + _gamma(d + 3) * np.abs(P))
         return sgn * S, SAFE * SAFE * err + TINY
 
-    def upper(self, centre, radius, threshold=math.inf):
+    def upper(self, centre, radius, threshold=math.inf, values=None):
         N, n = centre.shape[0], self.n
         A = self.model.affine(centre, radius)
         Mc = A.c.reshape(N, n, n)
@@ -767,7 +770,7 @@ class _Gravity(_Quantity):
     def method(self) -> str:
         return self.model.method + ", vertex maximisation of the Euclidean norm"
 
-    def upper(self, centre, radius, threshold=math.inf):
+    def upper(self, centre, radius, threshold=math.inf, values=None):
         A = self.model.affine(centre, radius)
         if self.d == 0:
             norms = np.sqrt(np.sum(A.c * A.c, axis=1))
@@ -930,31 +933,33 @@ class _Coriolis(_Quantity):
             e = e + _spread(A, radius).reshape(e.shape)
         return A, A.c.reshape(N, 1, n, n, n), e
 
-    def upper(self, centre, radius, threshold=math.inf):
+    def upper(self, centre, radius, threshold=math.inf, values=None):
         # boxes in chunks: the vertex tensors of a whole batch would not stay in cache
         chunk = max(1, 2**20 // (max(self.signs.shape[0], 1) * self.n**3))
         if centre.shape[0] > chunk:
-            parts = [self.upper(centre[i:i + chunk], radius[i:i + chunk], threshold)
+            parts = [self.upper(centre[i:i + chunk], radius[i:i + chunk], threshold,
+                                None if values is None else values[i:i + chunk])
                      for i in range(0, centre.shape[0], chunk)]
             return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
         N = centre.shape[0]
         A, Tv, e = self._vertex_tensors(centre, radius)
         per_vertex = _unfold_norm_upper(Tv)
         rem = _tensor_majorant_norm(e)
-        if self.settings.sextic and np.isfinite(threshold):
-            per_vertex = self._sharpen(A, Tv, per_vertex, rem, threshold)
+        if self.settings.sextic and np.isfinite(threshold) and values is not None:
+            per_vertex = self._sharpen(A, Tv, per_vertex, rem, threshold, values)
         ub = up(up(SAFE * (np.max(per_vertex, axis=1) + rem)))
         score = self._score(A, radius) if self.d else np.zeros((N, 0))
         return np.where(np.isnan(ub), np.inf, ub), score
 
     def _sharpen(self, A: AffineForm, Tv: np.ndarray, per_vertex: np.ndarray, rem: np.ndarray,
-                 threshold: float) -> np.ndarray:
+                 threshold: float, values: np.ndarray) -> np.ndarray:
         """The sextic-form bound (:func:`_sextic_norm_upper`) on the vertices that keep a box above ``threshold``.
 
         It costs some 30 times the unfolding bound per vertex tensor, so it is
         spent only on boxes that it is likely to set aside: those whose
-        unfolding bound, scaled by the ratio of the tensor norm (alternating
-        power method) to the unfolding bound at the box centre and by
+        unfolding bound, scaled by the ratio of the tensor norm at the box
+        centre (``values``, the alternating power method) to the unfolding
+        bound there and by
         :data:`SEXTIC_EXCESS`, would be below ``threshold``. The prediction
         only chooses where to spend; every bound kept is rigorous.
         """
@@ -963,7 +968,7 @@ class _Coriolis(_Quantity):
         if not pick.size:
             return per_vertex
         Tc = A.c[pick].reshape(-1, self.n, self.n, self.n)
-        share = np.clip(_hopm(Tc, iters=10)[0] / _unfold_norm_upper(Tc), 1.0 / UNFOLD_EXCESS, 1.0)
+        share = np.clip(values[pick] / _unfold_norm_upper(Tc), 1.0 / UNFOLD_EXCESS, 1.0)
         pick = pick[top[pick] * share * SEXTIC_EXCESS + rem[pick] <= threshold]
         if not pick.size:
             return per_vertex
@@ -1059,7 +1064,7 @@ class _CoriolisSphere(_Coriolis):
         out[rows, cols, free[:, None, :]] += self.vsigns[None] * vr_free[:, None, :]
         return out
 
-    def upper(self, centre, radius, threshold=math.inf):
+    def upper(self, centre, radius, threshold=math.inf, values=None):
         chunk = max(1, 65536 // (self.qsigns.shape[0] * self.vsigns.shape[0]))
         if centre.shape[0] > chunk:
             parts = [self.upper(centre[i:i + chunk], radius[i:i + chunk]) for i in range(0, centre.shape[0], chunk)]
@@ -1232,14 +1237,16 @@ class _Bounder:
             conn.close()
         self.children = []
 
-    def __call__(self, centre: np.ndarray, radius: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(self, centre: np.ndarray, radius: np.ndarray, threshold: float,
+                 values: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         k = len(self.children) + 1
         if k == 1 or centre.shape[0] < 2 * k:
-            return self.quantity.upper(centre, radius, threshold)
+            return self.quantity.upper(centre, radius, threshold, values)
         cuts = np.array_split(np.arange(centre.shape[0]), k)
         for (_, conn), idx in zip(self.children, cuts[1:]):
-            conn.send((centre[idx], radius[idx], threshold))
-        parts = [self.quantity.upper(centre[cuts[0]], radius[cuts[0]], threshold)]
+            conn.send((centre[idx], radius[idx], threshold, None if values is None else values[idx]))
+        parts = [self.quantity.upper(centre[cuts[0]], radius[cuts[0]], threshold,
+                                     None if values is None else values[cuts[0]])]
         for proc, conn in self.children:
             status, result = conn.recv()
             if status != "ok":
@@ -1275,17 +1282,14 @@ def _best_first(problem: _Quantity, roots: list[tuple[np.ndarray, np.ndarray]], 
     best = int(np.argmax(vals))
     L, Lq = float(vals[best]), Q[best].copy()
 
-    def bound_boxes(blo: np.ndarray, bhi: np.ndarray, threshold: float = math.inf
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        centre = 0.5 * blo + 0.5 * bhi
-        centre = np.clip(centre, blo, bhi)
+    def centres_of(blo: np.ndarray, bhi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        centre = np.clip(0.5 * blo + 0.5 * bhi, blo, bhi)
         radius = np.maximum(up(bhi - centre), up(centre - blo)) if d else np.zeros((blo.shape[0], 0))
-        ub, score = bounder(centre, radius, threshold)
-        return ub, score, centre, radius
+        return centre, radius
 
     rlo = np.array([r[0] for r in roots]).reshape(len(roots), d)
     rhi = np.array([r[1] for r in roots]).reshape(len(roots), d)
-    ub0, score0, _, _ = bound_boxes(rlo, rhi)
+    ub0, score0 = bounder(*centres_of(rlo, rhi), math.inf, None)
     boxes = len(roots)
     heap: list = [(-float(ub0[i]), next(counter), rlo[i].copy(), rhi[i].copy(), score0[i]) for i in range(len(roots))]
     heapq.heapify(heap)
@@ -1334,14 +1338,15 @@ def _best_first(problem: _Quantity, roots: list[tuple[np.ndarray, np.ndarray]], 
         idx = np.arange(len(k))
         chi[idx, k] = mid
         clo[len(k) + idx, k] = mid
-        ub, score, centres, _ = bound_boxes(clo, chi, threshold)
-        ub = np.minimum(ub, np.concatenate([parent_ub, parent_ub]))
-        boxes += len(ub)
+        centres, radii = centres_of(clo, chi)
         vals = problem.value(centres)
         j = int(np.argmax(vals))
         if vals[j] > L:
             L, Lq = float(vals[j]), centres[j].copy()
         threshold = L + rel_gap * abs(L)
+        ub, score = bounder(centres, radii, threshold, vals)
+        ub = np.minimum(ub, np.concatenate([parent_ub, parent_ub]))
+        boxes += len(ub)
         for i in range(len(ub)):
             if ub[i] <= threshold:
                 set_aside = max(set_aside, float(ub[i]))

@@ -433,7 +433,8 @@ def test_refined_coriolis_box_bound_is_sharper_and_holds_for_dense_samples() -> 
     radius = np.full((4, q.d), 0.05)
     ub, _ = q.upper(centre, radius)
     for i in range(4):
-        refined = q.upper(centre[i:i + 1], radius[i:i + 1], float(ub[i]) * (1 - 1e-9))[0][0]
+        c, r = centre[i:i + 1], radius[i:i + 1]
+        refined = q.upper(c, r, float(ub[i]) * (1 - 1e-9), q.value(c))[0][0]
         assert refined < ub[i]
         x = centre[i] + radius[i] * rng.uniform(-1, 1, (2000, q.d))
         assert np.all(q.value(x) <= refined), (float(q.value(x).max()), float(refined))
