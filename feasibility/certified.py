@@ -822,10 +822,8 @@ def _multisets3(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 #: Largest measured ratio of the smallest unfolding norm to the tensor norm of the Coriolis slices
 #: (1.30 at 3000 seeded UR5e configurations, 1.26 on iiwa14, 1.17 on FR3): a box whose
-#: unfolding bound, divided by it, is still above the threshold is not refined. Neither constant bears on soundness.
+#: unfolding bound, divided by it, is still above the threshold is not refined. It does not bear on soundness.
 UNFOLD_EXCESS = 1.3
-#: Typical excess of the sextic bound over the tensor norm at those configurations (1 to 4%)
-SEXTIC_EXCESS = 1.04
 
 
 def _sextic_norm_upper(T: np.ndarray) -> np.ndarray:
@@ -959,8 +957,7 @@ class _Coriolis(_Quantity):
         spent only on boxes that it is likely to set aside: those whose
         unfolding bound, scaled by the ratio of the tensor norm at the box
         centre (``values``, the alternating power method) to the unfolding
-        bound there and by
-        :data:`SEXTIC_EXCESS`, would be below ``threshold``. The prediction
+        bound there, would be below ``threshold``. The prediction
         only chooses where to spend; every bound kept is rigorous.
         """
         top = np.max(per_vertex, axis=1)
@@ -969,7 +966,7 @@ class _Coriolis(_Quantity):
             return per_vertex
         Tc = A.c[pick].reshape(-1, self.n, self.n, self.n)
         share = np.clip(values[pick] / _unfold_norm_upper(Tc), 1.0 / UNFOLD_EXCESS, 1.0)
-        pick = pick[top[pick] * share * SEXTIC_EXCESS + rem[pick] <= threshold]
+        pick = pick[top[pick] * share + rem[pick] <= threshold]
         if not pick.size:
             return per_vertex
         out = per_vertex.copy()
