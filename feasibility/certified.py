@@ -55,6 +55,7 @@ factorisation) is invariant under rigid motions. That joint is fixed at 0
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import heapq
@@ -1239,11 +1240,11 @@ class _Bounder:
         k = len(self.children) + 1
         if k == 1 or centre.shape[0] < 2 * k:
             return self.quantity.upper(centre, radius, threshold, values)
-        cuts = np.array_split(np.arange(centre.shape[0]), k)
-        for (_, conn), idx in zip(self.children, cuts[1:]):
-            conn.send((centre[idx], radius[idx], threshold, None if values is None else values[idx]))
-        parts = [self.quantity.upper(centre[cuts[0]], radius[cuts[0]], threshold,
-                                     None if values is None else values[cuts[0]])]
+        chunks = [(centre[idx], radius[idx], threshold, None if values is None else values[idx])
+                  for idx in np.array_split(np.arange(centre.shape[0]), k)]
+        for (_, conn), chunk in zip(self.children, chunks[1:]):
+            conn.send(chunk)
+        parts = [self.quantity.upper(*chunks[0])]
         for proc, conn in self.children:
             status, result = conn.recv()
             if status != "ok":
@@ -1256,11 +1257,9 @@ def _branch_and_bound(problem: _Quantity, roots: list[tuple[np.ndarray, np.ndarr
                       rel_gap: float, starts: list[np.ndarray], say: Callable[[str], None]) -> _Outcome:
     """Best-first branch and bound of ``sup problem`` over the union of the ``roots`` boxes."""
     processes = problem.settings.processes if problem.d else 1
-    if processes == 1:
-        with _Bounder(problem, 1) as bounder:
-            return _best_first(problem, roots, budget_s, rel_gap, starts, bounder)
     # one BLAS thread a process (the forked ones inherit it): BLAS threads would compete with the processes
-    with threadpool_limits(limits=1), _Bounder(problem, processes) as bounder:
+    blas = threadpool_limits(limits=1) if processes > 1 else contextlib.nullcontext()
+    with blas, _Bounder(problem, processes) as bounder:
         return _best_first(problem, roots, budget_s, rel_gap, starts, bounder)
 
 

@@ -233,6 +233,13 @@ def test_r2_box_lower_bound_of_lambda_min_against_closed_form() -> None:
 N_SAMPLES = 100_000
 
 
+def _slice_tensors(dyn, Q: np.ndarray) -> np.ndarray:
+    """The Coriolis slice tensors ``(N, k, i, j)`` (slice k is dC/dv_k) at configurations ``(N, n)``."""
+    n, N = dyn.n, Q.shape[0]
+    out = np.array(coriolis_slices(dyn).map(N)(Q.T))  # (n, N*n*n): block (b, k) holds C_k(q_b)
+    return out.reshape(n, N, n, n).transpose(1, 2, 0, 3)
+
+
 def _sample_values(dyn, box, rng) -> dict[str, np.ndarray]:
     n = dyn.n
     Q = rng.uniform(box.theta_min, box.theta_max, (N_SAMPLES, n))
@@ -294,8 +301,7 @@ def test_ur5e_coriolis_enclosure_through_the_sextic_form_holds_for_samples() -> 
     rng = np.random.default_rng(2026)
     Q = np.clip(b.witness_q + rng.uniform(-0.1, 0.1, (N, n)), box.theta_min, box.theta_max)
     Q[0] = b.witness_q  # the attained end is a rigorous lower bound of the value there
-    out = np.array(dyn.C.map(N * n)(np.repeat(Q, n, axis=0).T, np.tile(np.eye(n), (N, 1)).T))
-    tau = _hopm(out.reshape(n, N, n, n).transpose(1, 2, 0, 3), iters=100)[0]
+    tau = _hopm(_slice_tensors(dyn, Q), iters=100)[0]
     assert b.enclosure[0] <= tau.max() * (1 + 1e-9) and np.all(tau <= b.enclosure[1])
 
 
@@ -409,11 +415,7 @@ def test_sextic_bound_is_near_the_tensor_norm_of_the_coriolis_slices(robot: str)
     dyn = load_dynamics(robot)
     box = box_for(dyn.robot)
     rng = np.random.default_rng(12)
-    n, N = dyn.n, 2000
-    Q = rng.uniform(box.theta_min, box.theta_max, (N, n))
-    # slice k of C(q, .) is C(q, e_k): column (b*n + k)*n + j of the mapped call holds C(q_b, e_k)[:, j]
-    out = np.array(dyn.C.map(N * n)(np.repeat(Q, n, axis=0).T, np.tile(np.eye(n), (N, 1)).T))
-    T = out.reshape(n, N, n, n).transpose(1, 2, 0, 3)  # (N, k, i, j)
+    T = _slice_tensors(dyn, rng.uniform(box.theta_min, box.theta_max, (2000, dyn.n)))
     val = _hopm(T, iters=300)[0]
     top = np.argsort(-val)[:20]
     sextic = _sextic_norm_upper(T[top])
