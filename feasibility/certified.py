@@ -813,7 +813,7 @@ def _unfold_norm_upper(T: np.ndarray) -> np.ndarray:
     return SAFE * np.sqrt(np.maximum(np.min(lam, axis=-1), 0.0)) + TINY
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _multisets3(n: int) -> tuple[np.ndarray, np.ndarray]:
     """The index triples ``a <= b <= c`` of ``range(n)`` and how many orderings each has."""
     trip = np.array([t for t in itertools.combinations_with_replacement(range(n), 3)], dtype=int)
