@@ -1297,24 +1297,23 @@ class TrigPolynomial:
         d = len(K)
         self.d = d
         self.kvec = [np.array([0.0] + [float(k) for k in range(1, Km + 1) for _ in (0, 1)]) for Km in K]
-        self._mag_cache: dict[tuple[int, ...], np.ndarray] | None = None
-        self._rad_cache: dict[tuple[int, ...], np.ndarray] | None = None
+        self._mag_cache: dict[int, dict[tuple[int, ...], np.ndarray]] = {}
+        self._rad_cache: dict[int, dict[tuple[int, ...], np.ndarray]] = {}
         # float operations along one contraction path: a sum of at most all the
         # terms (whatever the summation order), d products per term, basis errors
         self._L = int(np.prod([len(k) for k in self.kvec])) + 6 * d + 8
 
-    @property
-    def _mag_moments(self) -> dict[tuple[int, ...], np.ndarray]:
-        # K_beta = sum_alpha |a_alpha| prod_m k_m^beta_m for |beta| <= 4 (rounding and remainder bounds)
-        if self._mag_cache is None:
-            self._mag_cache = self._moments(np.abs(self.mid) + self.rad, 4)
-        return self._mag_cache
+    def _mag_moments_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
+        """:math:`K_\\beta = \\sum_\\alpha |a_\\alpha| \\prod_m k_m^{\\beta_m}` for :math:`|\\beta| \\le` order (rounding and remainder bounds)."""
+        if order not in self._mag_cache:
+            self._mag_cache[order] = self._moments(np.abs(self.mid) + self.rad, order)
+        return self._mag_cache[order]
 
-    @property
-    def _rad_moments(self) -> dict[tuple[int, ...], np.ndarray]:
-        if self._rad_cache is None:
-            self._rad_cache = self._moments(self.rad, 3)
-        return self._rad_cache
+    def _rad_moments_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
+        """The same moments of the coefficient radii."""
+        if order not in self._rad_cache:
+            self._rad_cache[order] = self._moments(self.rad, order)
+        return self._rad_cache[order]
 
     @classmethod
     def from_coefficients(cls, mid: np.ndarray, rad: np.ndarray, tau: np.ndarray, K: Sequence[int],
@@ -1441,7 +1440,7 @@ class TrigPolynomial:
         return {beta: X.T for beta, X in parts.items()}
 
     def taylor_model(self, centre: np.ndarray, radius: np.ndarray, mixed: bool = False,
-                     third: bool = False, diagonal: bool = False) -> AffineForm:
+                     third: bool = False, diagonal: bool = False, centre_order: int = 3) -> AffineForm:
         """First-order Taylor model over boxes from the exact second-order expansion at the centres.
 
         Parameters
@@ -1458,6 +1457,13 @@ class TrigPolynomial:
             the rest by the fourth-derivative moments
             :math:`\\sum_{|\\beta|=4}K_\\beta r^\\beta/\\beta!` (tighter on wide boxes
             than the third-derivative moments everywhere).
+        centre_order
+            With ``third``, the highest order :math:`p \\ge 3` whose terms are
+            bounded at the centres, :math:`\\sum_{3 \\le |\\beta| \\le p}|\\partial^\\beta f(c)|\\,r^\\beta/\\beta!`;
+            the remainder is then the moments of order :math:`p + 1`. On wide
+            boxes the moments, which bound the derivatives everywhere, are
+            what dominates ``e``; one more order at the centre costs a larger
+            contraction.
         diagonal
             Keep the pure second derivatives as the part ``q`` of the model
             (:class:`AffineForm`): ``c`` is then :math:`f(c)` and ``e`` drops
@@ -1486,12 +1492,16 @@ class TrigPolynomial:
             :math:`\\tfrac12\\sum_i q_i\\delta_i^2`.
         """
         N, d, m = centre.shape[0], self.d, self.m
-        T = self._contract(centre, 3 if third else 2)
+        if third and centre_order < 3:
+            raise ValueError(f"centre_order must be at least 3, got {centre_order}")
+        top = centre_order if third else 2
+        T = self._contract(centre, top)
+        mag, rad = self._mag_moments_to(top + 1), self._rad_moments_to(top)
         g_err = _gamma_f(self._L)
         e = np.broadcast_to(self.tau, (N, m)).copy()
         zero = (0,) * d
         f0 = T[zero]
-        e += self._rad_moments[zero] + g_err * self._mag_moments[zero]
+        e += rad[zero] + g_err * mag[zero]
         g = np.empty((N, m, d))
         H = np.empty((N, m, d, d))
         share = np.zeros((N, m, d))
@@ -1499,12 +1509,12 @@ class TrigPolynomial:
         for i in range(d):
             bi = tuple(unit[i])
             g[:, :, i] = T[bi]
-            e_i = (self._rad_moments[bi] + g_err * self._mag_moments[bi]) * radius[:, None, i]
+            e_i = (rad[bi] + g_err * mag[bi]) * radius[:, None, i]
             e += e_i
             for j in range(i, d):
                 bij = tuple(unit[i] + unit[j])
                 H[:, :, i, j] = H[:, :, j, i] = T[bij]
-                err_ij = self._rad_moments[bij] + g_err * self._mag_moments[bij]
+                err_ij = rad[bij] + g_err * mag[bij]
                 w = (0.5 if i == j else 1.0) * err_ij * radius[:, None, i] * radius[:, None, j]
                 e += w
         # second-order part: diagonal terms H_ii d_i^2 / 2 in [0, H_ii r_i^2 / 2], centred
@@ -1522,15 +1532,15 @@ class TrigPolynomial:
         # what e counts of the second-order part; the split score counts the diagonal either way
         counted = off_i if diagonal else diag + off_i
         share += diag + off_i
-        # third-order terms: the remainder from the moments; or bounded at the centre (float value,
-        # coefficient radii and rounding) with a fourth-order remainder from the moments
+        # terms of order 3 and up: the remainder from the moments; or, with third, orders 3 to
+        # centre_order bounded at the centre (float value, coefficient radii and rounding) and the
+        # next order's remainder from the moments
         r3 = np.zeros((N, m, d))
-        last = 4 if third else 3
-        parts = [(beta, Kb) for beta, Kb in self._mag_moments.items() if sum(beta) == last]
+        parts = [(beta, Kb) for beta, Kb in mag.items() if sum(beta) == top + 1]
         if third:
             parts += [
-                (beta, np.abs(T[beta]) + (self._rad_moments[beta] + g_err * self._mag_moments[beta])[None, :])
-                for beta in T if sum(beta) == 3
+                (beta, np.abs(T[beta]) + (rad[beta] + g_err * mag[beta])[None, :])
+                for beta in T if sum(beta) >= 3
             ]
         for beta, Kb in parts:
             order = sum(beta)

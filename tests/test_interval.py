@@ -7,6 +7,7 @@ rounded to nearest instead of outward fails the containment checks.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import casadi as ca
@@ -290,17 +291,19 @@ def test_trig_polynomial_recovers_known_coefficients() -> None:
     assert r.max() < 1e-13
 
 
-@pytest.mark.parametrize("mixed, third, diagonal",
-                         [(False, False, False), (True, False, False), (True, True, False), (True, True, True),
-                          (False, False, True)])
-def test_trig_taylor_model_encloses_values_mpmath(mixed: bool, third: bool, diagonal: bool) -> None:
+@pytest.mark.parametrize("mixed, third, diagonal, order",
+                         [(False, False, False, 3), (True, False, False, 3), (True, True, False, 3),
+                          (True, True, True, 3), (False, False, True, 3), (True, True, False, 4),
+                          (True, True, True, 4), (True, True, False, 5)])
+def test_trig_taylor_model_encloses_values_mpmath(mixed: bool, third: bool, diagonal: bool, order: int) -> None:
     # The model c + g d (+ h01 d0 d1 when mixed, + (q0 d0^2 + q1 d1^2) / 2 when diagonal) +- e
-    # against the closed form in mpmath.
+    # against the closed form in mpmath, at random points of each box and at its vertices
+    # (where a remainder of order 4 or 5 is largest).
     tp = TrigPolynomial(_trig_function(), dims=[0, 1])
     rng = np.random.default_rng(RNG_SEED + 6)
     c = rng.uniform(-3, 3, (40, 2))
     rad = rng.uniform(0, 0.5, (40, 2))
-    A = tp.taylor_model(c, rad, mixed=mixed, third=third, diagonal=diagonal)
+    A = tp.taylor_model(c, rad, mixed=mixed, third=third, diagonal=diagonal, centre_order=order)
     assert (A.h is not None) == mixed
     assert (A.q is not None) == diagonal
 
@@ -308,9 +311,10 @@ def test_trig_taylor_model_encloses_values_mpmath(mixed: bool, third: bool, diag
         return (mpmath.mpf(1.5) + 2 * mpmath.cos(q0) - mpmath.mpf(0.5) * mpmath.sin(2 * q1) * mpmath.cos(q0)
                 + mpmath.cos(q1) ** 2 / 4, mpmath.sin(q0) * mpmath.sin(q1) - 3)
 
+    vertices = [np.array(v, float) for v in itertools.product((-1, 1), repeat=2)]
     for i in range(40):
-        for _ in range(15):
-            d = rad[i] * rng.uniform(-1, 1, 2)
+        for u in [rng.uniform(-1, 1, 2) for _ in range(15)] + vertices:
+            d = rad[i] * u
             vals = ref(mp(c[i, 0] + d[0]), mp(c[i, 1] + d[1]))
             for k in range(2):
                 lin = mp(A.c[i, k]) + mp(A.g[i, k, 0]) * mp(d[0]) + mp(A.g[i, k, 1]) * mp(d[1])
@@ -319,6 +323,12 @@ def test_trig_taylor_model_encloses_values_mpmath(mixed: bool, third: bool, diag
                 if diagonal:
                     lin += (mp(A.q[i, k, 0]) * mp(d[0]) ** 2 + mp(A.q[i, k, 1]) * mp(d[1]) ** 2) / 2
                 assert abs(vals[k] - lin) <= mp(A.e[i, k])
+
+
+def test_trig_taylor_model_rejects_a_centre_order_below_three() -> None:
+    tp = TrigPolynomial(_trig_function(), dims=[0, 1])
+    with pytest.raises(ValueError, match="centre_order must be at least 3, got 2"):
+        tp.taylor_model(np.zeros((1, 2)), np.full((1, 2), 0.1), mixed=True, third=True, centre_order=2)
 
 
 def test_trig_polynomial_rejects_non_trigonometric_function() -> None:
