@@ -7,8 +7,10 @@ For each robot and each of Ḡ, M̄, C̄ and M_ (or those of ``--bounds``) it ru
 the branch and bound of every method in turn (``second-order``: the default
 settings; ``second-order-centred``: the same without the Loewner bound of
 the pure second-order terms of M, on M_ only; ``second-order-unfolding``:
-the same without the sextic form of C̄, on C̄ only; ``first-order``: the
-earlier method), each at every process count of ``--processes``, in this
+the same without the sextic form of C̄, on C̄ only; ``second-order-third``:
+the same with only the third-order terms bounded at the box centres, the
+fourth-order remainder from the coefficient moments, on M̄, M_ and C̄;
+``first-order``: the earlier method), each at every process count of ``--processes``, in this
 process, each with its own time budget (set-up included) and the target gap of
 :data:`feasibility.certified.TARGET_GAPS` (1% for Ḡ and M̄, 5% for C̄, a
 proven lower end of M_ at least half the attained value), seeded with the
@@ -43,10 +45,12 @@ METHODS = {
     "second-order": CertifySettings(),
     "second-order-centred": CertifySettings(loewner=()),
     "second-order-unfolding": CertifySettings(sextic=False),
+    "second-order-third": CertifySettings(fourth_order=()),
     "first-order": CertifySettings(model="first-order", sextic=False),
 }
 #: Bounds on which a method differs from ``second-order`` (it is run only on those)
-ONLY_ON = {"second-order-centred": ("M_min",), "second-order-unfolding": ("C_max",)}
+ONLY_ON = {"second-order-centred": ("M_min",), "second-order-unfolding": ("C_max",),
+           "second-order-third": ("M_max", "M_min", "C_max")}
 
 
 def gap_at(history: tuple[tuple[float, float], ...], t: float) -> float | None:

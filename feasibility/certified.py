@@ -263,6 +263,14 @@ class CertifySettings:
         in one process, so the result does not depend on this number up to
         float rounding). Above 1 the extra processes are forked (Linux,
         macOS); where ``fork`` is not available the search runs in one.
+    fourth_order
+        The bounds (of ``"M_max"``, ``"M_min"``, ``"C_max"``, ``"G_max"``)
+        whose second-order model on a trigonometric form bounds the terms of
+        order 3 and 4 at the box centres and the fifth-order remainder by the
+        coefficient moments; the others bound order 3 at the centres and the
+        fourth-order remainder by the moments. The moments hold everywhere
+        and dominate the remainder on wide boxes; the deeper expansion costs
+        a larger contraction. Measured to pay on M and C, not on G.
     """
 
     batch: int = 256
@@ -276,6 +284,7 @@ class CertifySettings:
     loewner: tuple[str, ...] = ("M_min",)
     sextic: bool = True
     processes: int = 1
+    fourth_order: tuple[str, ...] = ("M_max", "M_min", "C_max")
 
 
 # --- rigorous eigenvalue bounds of float symmetric matrices -------------------------
@@ -475,14 +484,17 @@ class _TrigTerm(_TermModel):
     derivatives as a multi-affine part (:meth:`feasibility.interval.TrigPolynomial.taylor_model`).
     """
 
-    def __init__(self, tp: TrigPolynomial, index: np.ndarray, mixed: bool, diagonal: bool = False) -> None:
+    def __init__(self, tp: TrigPolynomial, index: np.ndarray, mixed: bool, diagonal: bool = False,
+                 centre_order: int = 3) -> None:
         self.tp = tp
         self.index = index
         self.mixed = mixed
         self.diagonal = diagonal
+        self.centre_order = centre_order
 
     def affine(self, centre, radius):
-        A = self.tp.taylor_model(centre, radius, mixed=self.mixed, third=self.mixed, diagonal=self.diagonal)
+        A = self.tp.taylor_model(centre, radius, mixed=self.mixed, third=self.mixed, diagonal=self.diagonal,
+                                 centre_order=self.centre_order)
         return _select(A, self.index)
 
     @property
@@ -490,7 +502,9 @@ class _TrigTerm(_TermModel):
         if self.mixed:
             return ("exact trigonometric-polynomial form, second-order expansion with the mixed terms kept "
                     "multi-affine, " + ("the pure second-order terms bounded in the Loewner order, "
-                                        if self.diagonal else "") + "third-order terms at the centre")
+                                        if self.diagonal else "") +
+                    ("third- and fourth-order terms" if self.centre_order == 4 else "third-order terms")
+                    + " at the centre")
         return "exact trigonometric-polynomial form, second-order expansion"
 
 
@@ -1425,6 +1439,10 @@ class _Builder:
     def second_order(self) -> bool:
         return self.settings.model == "second-order"
 
+    def _centre_order(self, name: str) -> int:
+        """The highest order of the trigonometric expansion of ``name`` bounded at the box centres."""
+        return 4 if name in self.settings.fourth_order else 3
+
     def _witness(self, name: str) -> tuple[np.ndarray | None, np.ndarray | None]:
         b = None if self.witnesses is None else getattr(self.witnesses, name)
         if b is None or b.q is None:
@@ -1501,7 +1519,8 @@ class _Builder:
         if tp is not None:
             emb = _Embedding(self.fixed, tuple(tp.dims))
             model: _TermModel = _TrigTerm(tp, _upper_triangle_index(n), self.second_order,
-                                          diagonal=self.second_order and name in self.settings.loewner)
+                                          diagonal=self.second_order and name in self.settings.loewner,
+                                          centre_order=self._centre_order(name))
         else:
             emb = _Embedding(self.fixed, tuple(_depends(self.dyn.M(self.q_inv), self.q, n)))
             model = _GraphTerm(fM, emb, n)
@@ -1516,7 +1535,8 @@ class _Builder:
         tp = self._trig_form(fG, dims)
         if tp is not None:
             emb = _Embedding(self.fixed, tuple(tp.dims))
-            model: _TermModel = _TrigTerm(tp, np.arange(self.n), self.second_order)
+            model: _TermModel = _TrigTerm(tp, np.arange(self.n), self.second_order,
+                                          centre_order=self._centre_order("G_max"))
         else:
             emb = _Embedding(self.fixed, tuple(dims))
             model = _GraphTerm(fG, emb, self.n)
@@ -1551,7 +1571,7 @@ class _Builder:
             dev, scale = self._christoffel_check(tp, index, fC)
             if dev <= 1e-6 * scale:
                 emb = _Embedding(self.fixed, tuple(tp.dims))
-                model = _TrigTerm(tp, index, self.second_order)
+                model = _TrigTerm(tp, index, self.second_order, centre_order=self._centre_order("C_max"))
                 note = "; ".join(x for x in (self.inv_note, (
                     f"C bounded as the Christoffel-symbol factorisation of M; Pinocchio's C equals it "
                     f"(largest deviation {dev:.1e} at 256 sampled states, |C| up to {scale:.2g})")) if x)
@@ -1736,6 +1756,10 @@ def certify_bounds(
     for name in s.loewner:
         if name not in ("M_max", "M_min"):
             raise InputError("loewner", s.loewner, "give a tuple of 'M_max' and 'M_min' (or an empty tuple)")
+    for name in s.fourth_order:
+        if name not in ("M_max", "M_min", "C_max", "G_max"):
+            raise InputError("fourth_order", s.fourth_order,
+                             "give a tuple of 'M_max', 'M_min', 'C_max' and 'G_max' (or an empty tuple)")
     if not (isinstance(s.processes, int) and s.processes >= 1):
         raise InputError("processes", s.processes, "give a whole number of processes, at least 1")
     box = box if box is not None else dyn.robot.default_box()

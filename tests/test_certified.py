@@ -360,6 +360,29 @@ def test_box_bounds_hold_for_dense_samples_of_each_box(robot: str) -> None:
             assert np.all(vals <= ub[i]), (robot, q.name, float(vals.max()), float(ub[i]))
 
 
+def test_fourth_order_at_the_centre_tightens_wide_boxes_of_fr3_mass_matrix() -> None:
+    # On FR3's M, boxes of half-width 0.3 rad at seeded centres: bounding the fourth-order terms at
+    # the centre (remainder of order 5 from the moments) leaves a smaller remainder than bounding
+    # them by the fourth-order moments, which hold everywhere (measured: 1.56 -> 0.83 in spectral
+    # norm on the search's widest boxes); both stay sound against 2000 seeded points of each box.
+    dyn = load_dynamics("fr3")
+    rng = np.random.default_rng(7)
+    ub_of, e_of = {}, {}
+    for order in ((), ("M_max",)):
+        build = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(fourth_order=order), lambda msg: None)
+        problem = build.eigen(True)
+        q = problem.quantity
+        centre = np.random.default_rng(7).uniform(problem.lo + 0.3, problem.hi - 0.3, (8, q.d))
+        radius = np.full((8, q.d), 0.3)
+        ub_of[order], _ = q.upper(centre, radius)
+        e_of[order] = np.linalg.norm(q.model.affine(centre, radius).e.reshape(8, q.n, q.n), 2, axis=(1, 2))
+        for i in range(8):
+            vals = q.value(centre[i] + radius[i] * rng.uniform(-1, 1, (2000, q.d)))
+            assert np.all(vals <= ub_of[order][i])
+    assert np.all(e_of[("M_max",)] < 0.8 * e_of[()]), (e_of[("M_max",)], e_of[()])
+    assert np.all(ub_of[("M_max",)] < ub_of[()])
+
+
 def test_coriolis_bound_without_vertices_holds_for_dense_samples() -> None:
     # The first-order bound of C (no vertex enumeration: more joints than max_vertices_dim), taken in
     # chunks of boxes: no alternating-power value at 2000 seeded points of a box exceeds it.
@@ -477,7 +500,8 @@ def test_bounds_cli_rejects_bad_certified_flags(flag: str, value: str, capsys) -
 @pytest.mark.parametrize("kwargs", [{"budget_s": 0.0}, {"rel_gap": -1.0}, {"names": ("M_sup",)},
                                     {"settings": CertifySettings(model="third-order")},
                                     {"settings": CertifySettings(loewner=("C_max",))},
-                                    {"settings": CertifySettings(processes=0)}])
+                                    {"settings": CertifySettings(processes=0)},
+                                    {"settings": CertifySettings(fourth_order=("F_max",))}])
 def test_bad_settings_are_rejected(kwargs) -> None:
     with pytest.raises(InputError):
         certify_bounds(load_dynamics("r2"), **kwargs)
