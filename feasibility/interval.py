@@ -798,6 +798,10 @@ class IntervalFunction:
 SAFE = 1.0 + 2.0**-40
 #: Absolute slack per operation for underflow (far above the gradual-underflow error).
 TINY = 1e-300
+#: An output of a trigonometric polynomial is contracted as if it did not depend on a variable when
+#: its coefficients of nonzero frequency in that variable sum to at most this times the largest total
+#: magnitude of an output (:meth:`TrigPolynomial._groups`); they join the error bounds.
+GROUP_DROP_REL = 1e-9
 _U = 2.0**-53
 
 
@@ -1150,6 +1154,43 @@ def _basis_derivative(K: int, order: int) -> np.ndarray:
     return D
 
 
+def _contract_dense(mid: np.ndarray, tables: list[list[np.ndarray]], order: int) -> dict[tuple[int, ...], np.ndarray]:
+    """Float derivatives ``{beta: (N, m)}``, :math:`|\\beta| \\le` order, of the trigonometric polynomials
+    with coefficients ``mid`` ``(m, B_1, ..., B_d)``; ``tables[a][o]`` ``(N, B_a)`` holds the
+    ``o``-th derivative of variable ``a``'s basis at the ``N`` points."""
+    m, d = mid.shape[0], mid.ndim - 1
+    N = tables[0][0].shape[0]
+    # the last t variables at once, all boxes and derivative orders in one matrix
+    # product (their Kronecker basis, <= 256 long); the box index stays last
+    sizes = list(mid.shape[1:])
+    t, width = 1, sizes[-1]
+    while t < d and width * sizes[d - 1 - t] <= 256:
+        width *= sizes[d - 1 - t]
+        t += 1
+    first = list(range(d - t, d))
+    combos = [beta for beta in itertools.product(range(order + 1), repeat=t) if sum(beta) <= order]
+    kron = []
+    for beta in combos:
+        Kb = tables[first[0]][beta[0]].T  # (B, N)
+        for axis, o in zip(first[1:], beta[1:]):
+            Kb = (Kb[:, None, :] * tables[axis][o].T[None, :, :]).reshape(-1, N)
+        kron.append(Kb)
+    Y = mid.reshape(-1, width) @ np.concatenate(kron, axis=1)  # (rest, C N)
+    rest_shape = mid.shape[: 1 + d - t]
+    parts: dict[tuple[int, ...], np.ndarray] = {
+        beta: np.ascontiguousarray(Y[:, c * N:(c + 1) * N]).reshape(rest_shape + (N,))
+        for c, beta in enumerate(combos)
+    }
+    for axis in range(d - t - 1, -1, -1):
+        new: dict[tuple[int, ...], np.ndarray] = {}
+        for beta, X in parts.items():
+            for o in range(order + 1 - sum(beta)):
+                phiT = tables[axis][o].T  # (B, N)
+                new[(o,) + beta] = np.einsum("...bn,bn->...n", X, phiT)
+        parts = new
+    return {beta: X.T for beta, X in parts.items()}
+
+
 class TrigPolynomial:
     """Exact trigonometric-polynomial form of a casadi Function, with rigorous coefficients.
 
@@ -1302,6 +1343,8 @@ class TrigPolynomial:
         # float operations along one contraction path: a sum of at most all the
         # terms (whatever the summation order), d products per term, basis errors
         self._L = int(np.prod([len(k) for k in self.kvec])) + 6 * d + 8
+        self._group_cache: list[tuple[np.ndarray, tuple[int, ...], np.ndarray]] | None = None
+        self._dropped: np.ndarray | None = None
 
     def _mag_moments_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
         """:math:`K_\\beta = \\sum_\\alpha |a_\\alpha| \\prod_m k_m^{\\beta_m}` for :math:`|\\beta| \\le` order (rounding and remainder bounds)."""
@@ -1310,9 +1353,10 @@ class TrigPolynomial:
         return self._mag_cache[order]
 
     def _rad_moments_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
-        """The same moments of the coefficient radii."""
+        """The same moments of the coefficient radii and of the coefficients the grouped contraction leaves out."""
         if order not in self._rad_cache:
-            self._rad_cache[order] = self._moments(self.rad, order)
+            self._groups()
+            self._rad_cache[order] = self._moments(self.rad + self._dropped, order)
         return self._rad_cache[order]
 
     @classmethod
@@ -1389,55 +1433,84 @@ class TrigPolynomial:
     def _L_guess(self, A: np.ndarray) -> int:
         return int(np.prod(A.shape[1:])) + 4
 
+    #: Contract the outputs in the groups of :meth:`_groups` (False: all outputs over all variables
+    #: at once, for comparison; the error bounds then still count the left-out coefficients).
+    group_outputs = True
+    #: Fewer coefficients than this are contracted all at once: the groups' own overheads then
+    #: outweigh what they save (``benchmarks/contraction.py``: on UR5e's M, 13 125 coefficients,
+    #: grouped took 1.27 times as long as all at once; on iiwa14's, 87 500, all at once took 1.75
+    #: times as long as grouped).
+    group_min_size = 50_000
+
     #: Largest intermediate product of :meth:`_contract` (floats) before the boxes are taken in
     #: chunks; beyond a few tens of MB the copies cost more than the arithmetic.
     contract_floats = 2**21
 
+    def _groups(self) -> list[tuple[np.ndarray, tuple[int, ...], np.ndarray]]:
+        """The outputs grouped by the variables they depend on: ``(outputs, axes, coefficients)``.
+
+        An output does not depend on a variable when its coefficients of
+        nonzero frequency in it sum, in magnitude, to at most
+        :data:`GROUP_DROP_REL` times the largest total magnitude of an
+        output; those coefficients leave the contraction and join the radii
+        of the moments (:meth:`_rad_moments_to`), so every bound still holds.
+        In a serial arm an entry of :math:`M` depends only on the joints
+        beyond its own, and the contraction of each group runs over its own
+        variables only.
+        """
+        if self._group_cache is None:
+            mag = np.abs(self.mid)
+            floor = GROUP_DROP_REL * float(mag.reshape(self.m, -1).sum(axis=1).max())
+            active = np.ones((self.m, self.d), bool)
+            for axis in range(self.d):
+                moved = np.moveaxis(mag, axis + 1, 1)
+                active[:, axis] = moved[:, 1:].reshape(self.m, -1).sum(axis=1) > floor
+            kept = np.zeros_like(self.mid)
+            groups = []
+            for pattern in sorted({tuple(row) for row in active.tolist()}, key=lambda t: (-sum(t), t)):
+                outputs = np.flatnonzero(np.all(active == np.array(pattern, bool), axis=1))
+                axes = tuple(a for a in range(self.d) if pattern[a])
+                index = (outputs,) + tuple(slice(None) if pattern[a] else 0 for a in range(self.d))
+                # the outputs' coefficients at frequency 0 of the variables they do not depend on
+                sub = np.ascontiguousarray(self.mid[np.ix_(outputs)][(slice(None),) + index[1:]])
+                groups.append((outputs, axes, sub))
+                view = np.zeros((len(outputs),) + self.mid.shape[1:])
+                view[(slice(None),) + index[1:]] = sub
+                kept[outputs] = view
+            self._group_cache = groups
+            self._dropped = np.abs(self.mid - kept)
+        return self._group_cache
+
     def _contract(self, centre: np.ndarray, order: int = 2) -> dict[tuple[int, ...], np.ndarray]:
-        """Float derivatives ``{beta: (N, m)}`` at the centres for :math:`|\\beta| \\le` order."""
-        N = centre.shape[0]
-        d = self.d
+        """Float derivatives ``{beta: (N, m)}`` at the centres for :math:`|\\beta| \\le` order, of the grouped coefficients."""
+        N, d = centre.shape[0], self.d
         if d == 0:
             return {(): np.broadcast_to(self.mid, (N, self.m)).copy()}
-        # floats per box of the first product below: the coefficients times the derivative orders
+        # floats per box of the first product: the coefficients times the derivative orders
         per_box = self.mid.size * len(_multi_indices(min(d, 4), order)) // 256 + 1
         chunk = max(1, self.contract_floats // per_box)
         if N > chunk:
             parts = [self._contract(centre[i:i + chunk], order) for i in range(0, N, chunk)]
             return {beta: np.concatenate([p[beta] for p in parts]) for beta in parts[0]}
         tables = []
-        for m in range(d):
-            phi = _trig_harmonics(centre[:, m], self.K[m])  # (N, B)
-            tables.append([phi @ _basis_derivative(self.K[m], o).T for o in range(order + 1)])
-        # the last t variables at once, all boxes and derivative orders in one matrix
-        # product (their Kronecker basis, <= 256 long); the box index stays last
-        sizes = [len(k) for k in self.kvec]
-        t, width = 1, sizes[-1]
-        while t < d and width * sizes[d - 1 - t] <= 256:
-            width *= sizes[d - 1 - t]
-            t += 1
-        first = list(range(d - t, d))
-        combos = [beta for beta in itertools.product(range(order + 1), repeat=t) if sum(beta) <= order]
-        kron = []
-        for beta in combos:
-            K = tables[first[0]][beta[0]].T  # (B, N)
-            for axis, o in zip(first[1:], beta[1:]):
-                K = (K[:, None, :] * tables[axis][o].T[None, :, :]).reshape(-1, N)
-            kron.append(K)
-        Y = self.mid.reshape(-1, width) @ np.concatenate(kron, axis=1)  # (rest, C N)
-        rest_shape = self.mid.shape[: 1 + d - t]
-        parts: dict[tuple[int, ...], np.ndarray] = {
-            beta: np.ascontiguousarray(Y[:, c * N:(c + 1) * N]).reshape(rest_shape + (N,))
-            for c, beta in enumerate(combos)
-        }
-        for axis in range(d - t - 1, -1, -1):
-            new: dict[tuple[int, ...], np.ndarray] = {}
-            for beta, X in parts.items():
-                for o in range(order + 1 - sum(beta)):
-                    phiT = tables[axis][o].T  # (B, N)
-                    new[(o,) + beta] = np.einsum("...bn,bn->...n", X, phiT)
-            parts = new
-        return {beta: X.T for beta, X in parts.items()}
+        for a in range(d):
+            phi = _trig_harmonics(centre[:, a], self.K[a])  # (N, B)
+            tables.append([phi @ _basis_derivative(self.K[a], o).T for o in range(order + 1)])
+        groups = self._groups()
+        if (not self.group_outputs or self.mid.size < self.group_min_size
+                or (len(groups) == 1 and len(groups[0][1]) == d)):
+            return _contract_dense(self.mid, tables, order)
+        out = {beta: np.zeros((N, self.m)) for beta in _multi_indices(d, order)}
+        for outputs, axes, sub in groups:
+            if not axes:
+                out[(0,) * d][:, outputs] = sub.reshape(1, -1)
+                continue
+            for beta_s, X in _contract_dense(sub, [tables[a] for a in axes], order).items():
+                beta = [0] * d
+                for a, o in zip(axes, beta_s):
+                    beta[a] = o
+                out[tuple(beta)][:, outputs] = X
+        return out
 
     def taylor_model(self, centre: np.ndarray, radius: np.ndarray, mixed: bool = False,
                      third: bool = False, diagonal: bool = False, centre_order: int = 3) -> AffineForm:

@@ -325,6 +325,41 @@ def test_trig_taylor_model_encloses_values_mpmath(mixed: bool, third: bool, diag
                 assert abs(vals[k] - lin) <= mp(A.e[i, k])
 
 
+def test_grouped_contraction_encloses_outputs_that_miss_variables_mpmath() -> None:
+    # Outputs that depend on q0 only, on q1 only, on both, and on neither are contracted in their
+    # own groups (each over its own variables); the models, to the fourth order at the centre,
+    # still hold against the closed forms in mpmath at random points and vertices of each box,
+    # and their centre values and gradients match the closed-form derivatives.
+    q = ca.SX.sym("q", 2)
+    s0, c0, s1, c1 = ca.sin(q[0]), ca.cos(q[0]), ca.sin(q[1]), ca.cos(q[1])
+    expr = ca.vertcat(c0 + s0 * c0, 2.0 * s1 * s1 - c1, s0 * c1 + c0 * c0 * s1, ca.SX(0.75) + 0 * s0)
+    tp = TrigPolynomial(ca.Function("g", [q], [expr]), dims=[0, 1])
+    patterns = sorted(axes for _, axes, _ in tp._groups())
+    assert patterns == [(), (0,), (0, 1), (1,)]
+
+    def ref(x0, x1):
+        return [mpmath.cos(x0) + mpmath.sin(x0) * mpmath.cos(x0), 2 * mpmath.sin(x1) ** 2 - mpmath.cos(x1),
+                mpmath.sin(x0) * mpmath.cos(x1) + mpmath.cos(x0) ** 2 * mpmath.sin(x1), mpmath.mpf(0.75)]
+
+    rng = np.random.default_rng(RNG_SEED + 9)
+    c = rng.uniform(-3, 3, (30, 2))
+    rad = rng.uniform(0, 0.6, (30, 2))
+    A = tp.taylor_model(c, rad, mixed=True, third=True, centre_order=4)
+    vertices = [np.array(v, float) for v in itertools.product((-1, 1), repeat=2)]
+    for i in range(30):
+        x0, x1 = mp(c[i, 0]), mp(c[i, 1])
+        for k in range(4):
+            assert abs(mp(A.g[i, k, 0]) - mpmath.diff(lambda t: ref(t, x1)[k], x0)) < 1e-12
+            assert abs(mp(A.g[i, k, 1]) - mpmath.diff(lambda t: ref(x0, t)[k], x1)) < 1e-12
+        for u in [rng.uniform(-1, 1, 2) for _ in range(10)] + vertices:
+            d = rad[i] * u
+            vals = ref(mp(c[i, 0] + d[0]), mp(c[i, 1] + d[1]))
+            for k in range(4):
+                lin = (mp(A.c[i, k]) + mp(A.g[i, k, 0]) * mp(d[0]) + mp(A.g[i, k, 1]) * mp(d[1])
+                       + mp(A.h[i, k, 0, 1]) * mp(d[0]) * mp(d[1]))
+                assert abs(vals[k] - lin) <= mp(A.e[i, k])
+
+
 def test_trig_taylor_model_rejects_a_centre_order_below_three() -> None:
     tp = TrigPolynomial(_trig_function(), dims=[0, 1])
     with pytest.raises(ValueError, match="centre_order must be at least 3, got 2"):
