@@ -1175,11 +1175,11 @@ def _contract_dense(mid: np.ndarray, tables: list[list[np.ndarray]], order: int)
         for axis, o in zip(first[1:], beta[1:]):
             Kb = (Kb[:, None, :] * tables[axis][o].T[None, :, :]).reshape(-1, N)
         kron.append(Kb)
-    Y = mid.reshape(-1, width) @ np.concatenate(kron, axis=1)  # (rest, C N)
+    Y = (mid.reshape(-1, width) @ np.concatenate(kron, axis=1)).reshape(-1, len(combos), N)  # (rest, C, N)
     rest_shape = mid.shape[: 1 + d - t]
+    # strided views, not copies: splitting the leading axis keeps them views, and einsum takes strides
     parts: dict[tuple[int, ...], np.ndarray] = {
-        beta: np.ascontiguousarray(Y[:, c * N:(c + 1) * N]).reshape(rest_shape + (N,))
-        for c, beta in enumerate(combos)
+        beta: Y[:, c, :].reshape(rest_shape + (N,)) for c, beta in enumerate(combos)
     }
     for axis in range(d - t - 1, -1, -1):
         new: dict[tuple[int, ...], np.ndarray] = {}
@@ -1437,9 +1437,9 @@ class TrigPolynomial:
     #: at once, for comparison; the error bounds then still count the left-out coefficients).
     group_outputs = True
     #: Fewer coefficients than this are contracted all at once: the groups' own overheads then
-    #: outweigh what they save (``benchmarks/contraction.py``: on UR5e's M, 13 125 coefficients,
-    #: grouped took 1.27 times as long as all at once; on iiwa14's, 87 500, all at once took 1.75
-    #: times as long as grouped).
+    #: outweigh what they save (``benchmarks/contraction.py``, run with every form grouped: on
+    #: UR5e's M, 13 125 coefficients, grouped took 1.27 times as long as all at once; on iiwa14's,
+    #: 87 500, all at once took 1.75 times as long as grouped).
     group_min_size = 50_000
 
     #: Largest intermediate product of :meth:`_contract` (floats) before the boxes are taken in
