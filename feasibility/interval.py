@@ -33,6 +33,7 @@ entries over the whole box. That is what a centred (mean-value) form needs,
 
 from __future__ import annotations
 
+import functools
 import itertools
 import logging
 import math
@@ -1486,8 +1487,12 @@ class TrigPolynomial:
         N, d = centre.shape[0], self.d
         if d == 0:
             return {(): np.broadcast_to(self.mid, (N, self.m)).copy()}
-        # floats per box of the first product: the coefficients times the derivative orders
-        per_box = self.mid.size * len(_multi_indices(min(d, 4), order)) // 256 + 1
+        groups = self._groups()
+        dense = (not self.group_outputs or self.mid.size < self.group_min_size
+                 or (len(groups) == 1 and len(groups[0][1]) == d))
+        # floats per box of the largest first product: its coefficients times the derivative orders
+        largest = self.mid.size if dense else max(sub.size for _, _, sub in groups)
+        per_box = largest * len(_multi_indices(min(d, 4), order)) // 256 + 1
         chunk = max(1, self.contract_floats // per_box)
         if N > chunk:
             parts = [self._contract(centre[i:i + chunk], order) for i in range(0, N, chunk)]
@@ -1496,9 +1501,7 @@ class TrigPolynomial:
         for a in range(d):
             phi = _trig_harmonics(centre[:, a], self.K[a])  # (N, B)
             tables.append([phi @ _basis_derivative(self.K[a], o).T for o in range(order + 1)])
-        groups = self._groups()
-        if (not self.group_outputs or self.mid.size < self.group_min_size
-                or (len(groups) == 1 and len(groups[0][1]) == d)):
+        if dense:
             return _contract_dense(self.mid, tables, order)
         out = {beta: np.zeros((N, self.m)) for beta in _multi_indices(d, order)}
         for outputs, axes, sub in groups:
@@ -1650,5 +1653,6 @@ def _gamma_f(k: int) -> float:
     return k * _U / (1.0 - k * _U)
 
 
-def _multi_indices(d: int, order: int) -> list[tuple[int, ...]]:
-    return [beta for beta in itertools.product(range(order + 1), repeat=d) if sum(beta) <= order]
+@functools.cache
+def _multi_indices(d: int, order: int) -> tuple[tuple[int, ...], ...]:
+    return tuple(beta for beta in itertools.product(range(order + 1), repeat=d) if sum(beta) <= order)
