@@ -25,7 +25,6 @@ import argparse
 import time
 import warnings
 
-import casadi as ca
 import numpy as np
 
 from feasibility.certified import CertifySettings, _Builder
@@ -42,13 +41,9 @@ def forms(name: str) -> list[tuple[str, TrigPolynomial]]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the paper's FR3 box is wider than the URDF's limits
         build = _Builder(dyn, box_for(robot), None, CertifySettings(), lambda msg: None)
-    tpM = build.mass_form()
-    tpC, _ = build._christoffel_form(tpM)
-    q = build.q
-    fG = ca.Function("G", [q], [dyn.G(q)])
-    from feasibility.certified import _depends
-
-    tpG = build._trig_form(fG, _depends(dyn.G(q), q, dyn.n))
+        tpM = build.mass_form()
+        tpC, _ = build._christoffel_form(tpM)
+        tpG = build.gravity().quantity.model.tp  # the built-in arms' G has a trigonometric form
     return [("M", tpM), ("Gamma", tpC), ("G", tpG)]
 
 

@@ -1753,13 +1753,11 @@ def certify_bounds(
     s = settings or CertifySettings()
     if s.model not in ("second-order", "first-order"):
         raise InputError("model", s.model, "give 'second-order' or 'first-order'")
-    for name in s.loewner:
-        if name not in ("M_max", "M_min"):
-            raise InputError("loewner", s.loewner, "give a tuple of 'M_max' and 'M_min' (or an empty tuple)")
-    for name in s.fourth_order:
-        if name not in ("M_max", "M_min", "C_max", "G_max"):
-            raise InputError("fourth_order", s.fourth_order,
-                             "give a tuple of 'M_max', 'M_min', 'C_max' and 'G_max' (or an empty tuple)")
+    for field, allowed in (("loewner", ("M_max", "M_min")), ("fourth_order", ("M_max", "M_min", "C_max", "G_max"))):
+        chosen = getattr(s, field)
+        if any(name not in allowed for name in chosen):
+            listed = ", ".join(repr(a) for a in allowed[:-1]) + f" and {allowed[-1]!r}"
+            raise InputError(field, chosen, f"give a tuple of {listed} (or an empty tuple)")
     if not (isinstance(s.processes, int) and s.processes >= 1):
         raise InputError("processes", s.processes, "give a whole number of processes, at least 1")
     box = box if box is not None else dyn.robot.default_box()

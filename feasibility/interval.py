@@ -1159,7 +1159,7 @@ def _contract_dense(mid: np.ndarray, tables: list[list[np.ndarray]], order: int)
     """Float derivatives ``{beta: (N, m)}``, :math:`|\\beta| \\le` order, of the trigonometric polynomials
     with coefficients ``mid`` ``(m, B_1, ..., B_d)``; ``tables[a][o]`` ``(N, B_a)`` holds the
     ``o``-th derivative of variable ``a``'s basis at the ``N`` points."""
-    m, d = mid.shape[0], mid.ndim - 1
+    d = mid.ndim - 1
     N = tables[0][0].shape[0]
     # the last t variables at once, all boxes and derivative orders in one matrix
     # product (their Kronecker basis, <= 256 long); the box index stays last
@@ -1169,7 +1169,7 @@ def _contract_dense(mid: np.ndarray, tables: list[list[np.ndarray]], order: int)
         width *= sizes[d - 1 - t]
         t += 1
     first = list(range(d - t, d))
-    combos = [beta for beta in itertools.product(range(order + 1), repeat=t) if sum(beta) <= order]
+    combos = _multi_indices(t, order)
     kron = []
     for beta in combos:
         Kb = tables[first[0]][beta[0]].T  # (B, N)
@@ -1471,12 +1471,12 @@ class TrigPolynomial:
             for pattern in sorted({tuple(row) for row in active.tolist()}, key=lambda t: (-sum(t), t)):
                 outputs = np.flatnonzero(np.all(active == np.array(pattern, bool), axis=1))
                 axes = tuple(a for a in range(self.d) if pattern[a])
-                index = (outputs,) + tuple(slice(None) if pattern[a] else 0 for a in range(self.d))
                 # the outputs' coefficients at frequency 0 of the variables they do not depend on
-                sub = np.ascontiguousarray(self.mid[np.ix_(outputs)][(slice(None),) + index[1:]])
+                freq0 = (slice(None),) + tuple(slice(None) if active_a else 0 for active_a in pattern)
+                sub = np.ascontiguousarray(self.mid[outputs][freq0])
                 groups.append((outputs, axes, sub))
                 view = np.zeros((len(outputs),) + self.mid.shape[1:])
-                view[(slice(None),) + index[1:]] = sub
+                view[freq0] = sub
                 kept[outputs] = view
             self._group_cache = groups
             self._dropped = np.abs(self.mid - kept)
