@@ -741,17 +741,24 @@ class _Eigen(_Quantity):
             lmin, lmax, eps, X, lam, fn = eig_bounds(Av, full=True)
             E = np.maximum(E, E.swapaxes(1, 2))
             ext = up(lmax + eps) if self.largest else up(eps - lmin)
-            weyl = up(np.max(ext, axis=1) + _sym_majorant_norm(E))
-            gersh = np.max(extreme_eig_perturbed(lam, X, eps, fn, E[:, None], self.largest, self.comparison), axis=1)
+            # both bound the perturbed extreme eigenvalue at a vertex, which is largest at a vertex: the box
+            # bound is the largest over the vertices of the smaller of the two. Weyl's at every vertex; the
+            # Gershgorin and comparison bounds only where it is above the threshold (everywhere if none)
+            bound = up(ext + _sym_majorant_norm(E)[:, None])
+            hard = np.nonzero(bound > threshold if math.isfinite(threshold) else np.ones_like(bound, bool))
+            if hard[0].size:
+                sharp = extreme_eig_perturbed(lam[hard], X[hard], eps[hard], fn[hard], E[hard[0]], self.largest,
+                                              self.comparison)
+                bound[hard] = np.minimum(bound[hard], sharp)
+            ub = np.max(bound, axis=1)
         else:
             lmin, lmax, eps, X, lam, fn = eig_bounds(Mc, full=True)
             E = E + _spread(A, radius).reshape(N, n, n)
             E = np.maximum(E, E.swapaxes(1, 2))
             ext = up(lmax + eps) if self.largest else up(eps - lmin)
             weyl = up(ext + _sym_majorant_norm(E))
-            gersh = extreme_eig_perturbed(lam, X, eps, fn, E, self.largest, self.comparison)
-        # both are rigorous (every float step rounded up): keep the smaller
-        ub = np.minimum(weyl, gersh)
+            # both are rigorous (every float step rounded up): keep the smaller
+            ub = np.minimum(weyl, extreme_eig_perturbed(lam, X, eps, fn, E, self.largest, self.comparison))
         return np.where(np.isnan(ub), np.inf, ub), self._score(A, radius)
 
     def value(self, x):

@@ -383,6 +383,29 @@ def test_fourth_order_at_the_centre_tightens_wide_boxes_of_fr3_mass_matrix() -> 
     assert np.all(ub_of[("M_max",)] < ub_of[()])
 
 
+@pytest.mark.parametrize("largest", [True, False])
+def test_eigen_box_bound_with_a_threshold_changes_only_boxes_set_aside(largest: bool) -> None:
+    # With a threshold, the Gershgorin and comparison bounds run only at the vertices whose Weyl bound
+    # is above it. A box whose full bound (no threshold) is above the threshold keeps exactly that bound;
+    # one below keeps a bound below the threshold, never below the full one; and no value at 1000 seeded
+    # points of a box exceeds its bound (UR5e, boxes of half-width 0.3 rad, the threshold the median).
+    dyn = load_dynamics("ur5e")
+    q = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(), lambda msg: None).eigen(largest).quantity
+    rng = np.random.default_rng(23)
+    centre = rng.uniform(-1.5, 1.5, (16, q.d))
+    radius = np.full((16, q.d), 0.3)
+    full, _ = q.upper(centre, radius)
+    threshold = float(np.median(full))
+    gated, _ = q.upper(centre, radius, threshold, q.value(centre))
+    above = full > threshold
+    assert above.any() and (~above).any()
+    assert np.array_equal(gated[above], full[above])
+    assert np.all(gated[~above] <= threshold) and np.all(gated[~above] >= full[~above])
+    for i in range(16):
+        vals = q.value(centre[i] + radius[i] * rng.uniform(-1, 1, (1000, q.d)))
+        assert np.all(vals <= gated[i])
+
+
 def test_coriolis_bound_without_vertices_holds_for_dense_samples() -> None:
     # The first-order bound of C (no vertex enumeration: more joints than max_vertices_dim), taken in
     # chunks of boxes: no alternating-power value at 2000 seeded points of a box exceeds it.
