@@ -745,11 +745,14 @@ class _Eigen(_Quantity):
             # bound is the largest over the vertices of the smaller of the two. Weyl's at every vertex; the
             # Gershgorin and comparison bounds only where it is above the threshold (everywhere if none)
             bound = up(ext + _sym_majorant_norm(E)[:, None])
-            hard = np.nonzero(bound > threshold if math.isfinite(threshold) else np.ones_like(bound, bool))
-            if hard[0].size:
-                sharp = extreme_eig_perturbed(lam[hard], X[hard], eps[hard], fn[hard], E[hard[0]], self.largest,
-                                              self.comparison)
-                bound[hard] = np.minimum(bound[hard], sharp)
+            hard = bound > threshold
+            if not math.isfinite(threshold) or hard.all():
+                bound = np.minimum(bound, extreme_eig_perturbed(lam, X, eps, fn, E[:, None], self.largest,
+                                                                self.comparison))
+            elif hard.any():
+                at = np.nonzero(hard)
+                bound[at] = np.minimum(bound[at], extreme_eig_perturbed(lam[at], X[at], eps[at], fn[at], E[at[0]],
+                                                                        self.largest, self.comparison))
             ub = np.max(bound, axis=1)
         else:
             lmin, lmax, eps, X, lam, fn = eig_bounds(Mc, full=True)
