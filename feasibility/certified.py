@@ -891,13 +891,19 @@ def _sextic_norm_upper(T: np.ndarray) -> np.ndarray:
 
 
 def _tensor_majorant_norm(E: np.ndarray) -> np.ndarray:
-    """Upper bound of :math:`\\|B\\|_\\sigma` for every tensor with :math:`|B| \\le E` (``(..., k, i, j)``)."""
+    """Upper bound of :math:`\\|B\\|_\\sigma` for every tensor with :math:`|B| \\le E` (``(..., k, i, j)``).
+
+    :math:`|\\sum B_{kij} y_i x_j v_k| \\le \\sum E_{kij}|y_i||x_j||v_k|`, so :math:`\\|B\\|_\\sigma \\le \\|E\\|_\\sigma`,
+    bounded by the smallest of the Frobenius norm, the largest row sum of the
+    unfoldings' Gram matrices (Gershgorin, non-negative entries) and the
+    unfolding norms themselves (:func:`_unfold_norm_upper`).
+    """
     fro = np.sqrt(np.sum(E * E, axis=(-3, -2, -1)))
     P1 = np.einsum("...kij,...kil->...jl", E, E)
     P2 = np.einsum("...kij,...klj->...il", E, E)
     P3 = np.einsum("...kij,...lij->...kl", E, E)
     rows = np.minimum(np.minimum(P1.sum(-1).max(-1), P2.sum(-1).max(-1)), P3.sum(-1).max(-1))
-    return SAFE * SAFE * np.minimum(fro, np.sqrt(SAFE * rows)) + TINY
+    return np.minimum(SAFE * SAFE * np.minimum(fro, np.sqrt(SAFE * rows)) + TINY, _unfold_norm_upper(E))
 
 
 def _hopm(T: np.ndarray, iters: int = 30) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -969,14 +975,17 @@ class _Coriolis(_Quantity):
         per_vertex = _unfold_norm_upper(Tv)
         rem = _tensor_majorant_norm(e)
         if self.settings.sextic and np.isfinite(threshold) and values is not None:
-            per_vertex = self._sharpen(A, Tv, per_vertex, rem, threshold, values)
+            per_vertex, rem = self._sharpen(A, Tv, e, per_vertex, rem, threshold, values)
         ub = up(up(SAFE * (np.max(per_vertex, axis=1) + rem)))
         score = self._score(A, radius) if self.d else np.zeros((N, 0))
         return np.where(np.isnan(ub), np.inf, ub), score
 
-    def _sharpen(self, A: AffineForm, Tv: np.ndarray, per_vertex: np.ndarray, rem: np.ndarray,
-                 threshold: float, values: np.ndarray) -> np.ndarray:
-        """The sextic-form bound (:func:`_sextic_norm_upper`) on the vertices that keep a box above ``threshold``.
+    def _sharpen(self, A: AffineForm, Tv: np.ndarray, e: np.ndarray, per_vertex: np.ndarray, rem: np.ndarray,
+                 threshold: float, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The sextic-form bound (:func:`_sextic_norm_upper`) on the remainder and the vertices near ``threshold``.
+
+        Returns the vertex bounds and the remainder's tensor-norm bounds
+        ``rem``, both lowered on the boxes refined (``e`` the remainder tensors).
 
         It costs some 30 times the unfolding bound per vertex tensor, so it is
         spent only on boxes that it is likely to set aside: those whose
@@ -988,18 +997,20 @@ class _Coriolis(_Quantity):
         top = np.max(per_vertex, axis=1)
         pick = np.flatnonzero((top + rem > threshold) & (top / UNFOLD_EXCESS + rem <= threshold))
         if not pick.size:
-            return per_vertex
+            return per_vertex, rem
         Tc = A.c[pick].reshape(-1, self.n, self.n, self.n)
         share = np.clip(values[pick] / _unfold_norm_upper(Tc), 1.0 / UNFOLD_EXCESS, 1.0)
         pick = pick[top[pick] * share + rem[pick] <= threshold]
         if not pick.size:
-            return per_vertex
+            return per_vertex, rem
+        rem = rem.copy()
+        rem[pick] = np.minimum(rem[pick], _sextic_norm_upper(e[pick]))
         out = per_vertex.copy()
         sub = out[pick]
         above = sub > (threshold - rem[pick])[:, None]
         sub[above] = np.minimum(sub[above], _sextic_norm_upper(Tv[pick][above]))
         out[pick] = sub
-        return out
+        return out, rem
 
     def slices(self, x: np.ndarray) -> np.ndarray:
         """Float slices ``(N, k, i, j)`` of :math:`C(q, e_k)` at points ``(N, d_q)``."""
