@@ -26,6 +26,7 @@ from feasibility.certified import (
     _hopm,
     _psd_part,
     _sextic_norm_upper,
+    _tensor_majorant_norm,
     _unfold_norm_upper,
     certify_bounds,
     eig_bounds,
@@ -431,6 +432,21 @@ def test_sextic_tensor_norm_bound_is_exact_for_rank_one_tensors() -> None:
         exact = np.linalg.norm(v) * np.linalg.norm(y) * np.linalg.norm(x)
         b = float(_sextic_norm_upper(T[None])[0])
         assert exact <= b <= exact * (1 + 1e-9), (n, b, exact)
+
+
+def test_remainder_tensor_norm_bound_is_near_the_norm_and_holds_for_signed_tensors() -> None:
+    # For 20 seeded non-negative 7x7x7 tensors E (|normal| entries), the bound of the norm of every B
+    # with |B| <= E lies between the alternating power method's value for E (a lower estimate of its
+    # norm) and 1.05 times it (1.035 measured; the Frobenius and row-sum bounds alone reach 1.12).
+    # Neither E nor any of 199 seeded sign patterns B = S * E of one of them reaches above it.
+    rng = np.random.default_rng(8)
+    E = np.abs(rng.normal(size=(20, 7, 7, 7)))
+    b = _tensor_majorant_norm(E)
+    val = _hopm(E, iters=300)[0]
+    assert np.all(val <= b) and np.all(b <= 1.05 * val), np.max(b / val)
+    B = rng.choice([-1.0, 1.0], size=(200, 7, 7, 7)) * E[0]
+    B[0] = E[0]
+    assert np.all(_hopm(B, iters=200)[0] <= b[0])
 
 
 def test_sextic_tensor_norm_bound_holds_against_a_dense_search() -> None:
