@@ -903,7 +903,12 @@ def _tensor_majorant_norm(E: np.ndarray) -> np.ndarray:
     P2 = np.einsum("...kij,...klj->...il", E, E)
     P3 = np.einsum("...kij,...lij->...kl", E, E)
     rows = np.minimum(np.minimum(P1.sum(-1).max(-1), P2.sum(-1).max(-1)), P3.sum(-1).max(-1))
-    return np.minimum(SAFE * SAFE * np.minimum(fro, np.sqrt(SAFE * rows)) + TINY, _unfold_norm_upper(E))
+    out = np.asarray(SAFE * SAFE * np.minimum(fro, np.sqrt(SAFE * rows)) + TINY).reshape(-1)
+    flat = E.reshape((-1,) + E.shape[-3:])
+    finite = np.isfinite(out)  # an infinite or NaN remainder stays so (the eigensolver would not converge)
+    if finite.any():
+        out[finite] = np.minimum(out[finite], _unfold_norm_upper(flat[finite]))
+    return out.reshape(E.shape[:-3])
 
 
 def _hopm(T: np.ndarray, iters: int = 30) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -447,6 +447,10 @@ def test_remainder_tensor_norm_bound_is_near_the_norm_and_holds_for_signed_tenso
     B = rng.choice([-1.0, 1.0], size=(200, 7, 7, 7)) * E[0]
     B[0] = E[0]
     assert np.all(_hopm(B, iters=200)[0] <= b[0])
+    # an infinite remainder stays infinite (the others are bounded as before), not an eigensolver error
+    E[3, 0, 0, 0] = np.inf
+    b_inf = _tensor_majorant_norm(E)
+    assert np.isinf(b_inf[3]) and np.array_equal(np.delete(b_inf, 3), np.delete(b, 3))
 
 
 def test_sextic_tensor_norm_bound_holds_against_a_dense_search() -> None:
