@@ -334,6 +334,7 @@ def test_grouped_contraction_encloses_outputs_that_miss_variables_mpmath() -> No
     s0, c0, s1, c1 = ca.sin(q[0]), ca.cos(q[0]), ca.sin(q[1]), ca.cos(q[1])
     expr = ca.vertcat(c0 + s0 * c0, 2.0 * s1 * s1 - c1, s0 * c1 + c0 * c0 * s1, ca.SX(0.75) + 0 * s0)
     tp = TrigPolynomial(ca.Function("g", [q], [expr]), dims=[0, 1])
+    tp.group_min_size = 0  # this form is small: without this it would be contracted all at once
     patterns = sorted(axes for _, axes, _ in tp._groups())
     assert patterns == [(), (0,), (0, 1), (1,)]
 
