@@ -823,13 +823,22 @@ class _Gravity(_Quantity):
         return float(down(down(nc - SAFE * np.sqrt(np.sum(A.e * A.e)) - TINY)))
 
 
-def _unfold_norm_upper(T: np.ndarray) -> np.ndarray:
-    """Rigorous upper bound of :math:`\\|T\\|_\\sigma` for float tensors ``(..., k, i, j)``: the smallest unfolding norm."""
-    n = T.shape[-1]
+def _unfolding_grams(T: np.ndarray) -> np.ndarray:
+    """The Gram matrices ``(..., 3, n, n)`` of the three unfoldings of float tensors ``(..., k, i, j)``."""
     P1 = np.einsum("...kij,...kil->...jl", T, T)  # sum_k C_k^T C_k
     P2 = np.einsum("...kij,...klj->...il", T, T)  # sum_k C_k C_k^T
     P3 = np.einsum("...kij,...lij->...kl", T, T)  # Gram matrix of the slices
-    P = np.stack([P1, P2, P3], axis=-3)
+    return np.stack([P1, P2, P3], axis=-3)
+
+
+def _unfold_norm_upper(T: np.ndarray, P: np.ndarray | None = None) -> np.ndarray:
+    """Rigorous upper bound of :math:`\\|T\\|_\\sigma` for float tensors ``(..., k, i, j)``: the smallest unfolding norm.
+
+    ``P``: their :func:`_unfolding_grams`, if already computed.
+    """
+    n = T.shape[-1]
+    if P is None:
+        P = _unfolding_grams(T)
     _, lmax, eps, _ = eig_bounds(P)
     fro2 = np.sum(T * T, axis=(-3, -2, -1))
     # each Gram entry is a sum of n^2 rounded products: error <= gamma |T||T| <= gamma ||T||_F^2
@@ -898,16 +907,15 @@ def _tensor_majorant_norm(E: np.ndarray) -> np.ndarray:
     unfoldings' Gram matrices (Gershgorin, non-negative entries) and the
     unfolding norms themselves (:func:`_unfold_norm_upper`).
     """
+    n = E.shape[-1]
     fro = np.sqrt(np.sum(E * E, axis=(-3, -2, -1)))
-    P1 = np.einsum("...kij,...kil->...jl", E, E)
-    P2 = np.einsum("...kij,...klj->...il", E, E)
-    P3 = np.einsum("...kij,...lij->...kl", E, E)
-    rows = np.minimum(np.minimum(P1.sum(-1).max(-1), P2.sum(-1).max(-1)), P3.sum(-1).max(-1))
+    P = _unfolding_grams(E)
+    rows = np.min(np.max(np.sum(P, axis=-1), axis=-1), axis=-1)
     out = np.asarray(SAFE * SAFE * np.minimum(fro, np.sqrt(SAFE * rows)) + TINY).reshape(-1)
-    flat = E.reshape((-1,) + E.shape[-3:])
     finite = np.isfinite(out)  # an infinite or NaN remainder stays so (the eigensolver would not converge)
     if finite.any():
-        out[finite] = np.minimum(out[finite], _unfold_norm_upper(flat[finite]))
+        flat, grams = E.reshape(-1, n, n, n)[finite], P.reshape(-1, 3, n, n)[finite]
+        out[finite] = np.minimum(out[finite], _unfold_norm_upper(flat, grams))
     return out.reshape(E.shape[:-3])
 
 
