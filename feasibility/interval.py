@@ -1344,8 +1344,7 @@ class TrigPolynomial:
         # float operations along one contraction path: a sum of at most all the
         # terms (whatever the summation order), d products per term, basis errors
         self._L = int(np.prod([len(k) for k in self.kvec])) + 6 * d + 8
-        self._group_cache: list[tuple[np.ndarray, tuple[int, ...], np.ndarray]] | None = None
-        self._dropped: np.ndarray | None = None
+        self._grouping_cache: tuple[list[tuple[np.ndarray, tuple[int, ...], np.ndarray]], np.ndarray] | None = None
 
     def _mag_moments_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
         """:math:`K_\\beta = \\sum_\\alpha |a_\\alpha| \\prod_m k_m^{\\beta_m}` for :math:`|\\beta| \\le` order (rounding and remainder bounds)."""
@@ -1356,8 +1355,7 @@ class TrigPolynomial:
     def _rad_moments_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
         """The same moments of the coefficient radii and of the coefficients the grouped contraction leaves out."""
         if order not in self._rad_cache:
-            self._groups()
-            self._rad_cache[order] = self._moments(self.rad + self._dropped, order)
+            self._rad_cache[order] = self._moments(self.rad + self._grouping()[1], order)
         return self._rad_cache[order]
 
     @classmethod
@@ -1459,7 +1457,11 @@ class TrigPolynomial:
         beyond its own, and the contraction of each group runs over its own
         variables only.
         """
-        if self._group_cache is None:
+        return self._grouping()[0]
+
+    def _grouping(self) -> tuple[list[tuple[np.ndarray, tuple[int, ...], np.ndarray]], np.ndarray]:
+        """The groups of :meth:`_groups` and the magnitudes of the coefficients they leave out (like ``mid``)."""
+        if self._grouping_cache is None:
             mag = np.abs(self.mid)
             floor = GROUP_DROP_REL * float(mag.reshape(self.m, -1).sum(axis=1).max())
             active = np.ones((self.m, self.d), bool)
@@ -1478,9 +1480,8 @@ class TrigPolynomial:
                 view = np.zeros((len(outputs),) + self.mid.shape[1:])
                 view[freq0] = sub
                 kept[outputs] = view
-            self._group_cache = groups
-            self._dropped = np.abs(self.mid - kept)
-        return self._group_cache
+            self._grouping_cache = (groups, np.abs(self.mid - kept))
+        return self._grouping_cache
 
     def _contract(self, centre: np.ndarray, order: int = 2) -> dict[tuple[int, ...], np.ndarray]:
         """Float derivatives ``{beta: (N, m)}`` at the centres for :math:`|\\beta| \\le` order, of the grouped coefficients."""
