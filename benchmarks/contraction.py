@@ -48,13 +48,13 @@ def forms(name: str) -> list[tuple[str, TrigPolynomial]]:
 
 
 def time_contraction(tp: TrigPolynomial, centres: np.ndarray, order: int, grouped: bool) -> tuple[float, dict]:
-    TrigPolynomial.group_outputs = grouped
+    tp.group_outputs = grouped  # on this form only
     try:
         start = time.perf_counter()
         out = tp._contract(centres, order)
         return time.perf_counter() - start, out
     finally:
-        TrigPolynomial.group_outputs = True
+        del tp.group_outputs
 
 
 def main(argv: list[str] | None = None) -> None:
