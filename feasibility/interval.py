@@ -1341,6 +1341,7 @@ class TrigPolynomial:
         self.kvec = [np.array([0.0] + [float(k) for k in range(1, Km + 1) for _ in (0, 1)]) for Km in K]
         self._mag_cache: dict[int, dict[tuple[int, ...], np.ndarray]] = {}
         self._rad_cache: dict[int, dict[tuple[int, ...], np.ndarray]] = {}
+        self._fourier_cache: dict[int, dict[tuple[int, ...], np.ndarray]] = {}
         # float operations along one contraction path: a sum of at most all the
         # terms (whatever the summation order), d products per term, basis errors
         self._L = int(np.prod([len(k) for k in self.kvec])) + 6 * d + 8
@@ -1351,6 +1352,70 @@ class TrigPolynomial:
         if order not in self._mag_cache:
             self._mag_cache[order] = self._moments(np.abs(self.mid) + self.rad, order)
         return self._mag_cache[order]
+
+    def _fourier_moments_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
+        """:math:`\\sum_k |c_k| \\prod_m |k_m|^{\\beta_m}` over the complex Fourier coefficients :math:`c_k`.
+
+        :math:`f = \\sum_k c_k e^{i k\\cdot q}`, so these bound
+        :math:`|\\partial^\\beta f|` everywhere, as :meth:`_mag_moments_to`
+        does: a pair :math:`a\\cos kq + b\\sin kq` counts
+        :math:`\\sqrt{a^2+b^2}` instead of :math:`|a|+|b|`, and a sum of
+        angles such as :math:`\\cos(q_1+q_2)` counts 1 instead of 2. Where the
+        coefficient radii dominate, the complex form can count up to
+        :math:`\\sqrt2` more; each moment is the smaller of the two. Used for
+        the remainder of the Taylor models; the float errors of the
+        contraction, which runs in the real basis, keep the real moments.
+        """
+        if order not in self._fourier_cache:
+            real = self._mag_moments_to(order)
+            fourier = self._moments(self._fourier_magnitudes(), order)
+            self._fourier_cache[order] = {beta: np.minimum(fourier[beta], real[beta]) for beta in fourier}
+        return self._fourier_cache[order]
+
+    def _fourier_magnitudes(self) -> np.ndarray:
+        """Upper bounds of :math:`|c_k|`, laid out like :attr:`mid` (slot ``2j-1`` of an axis: :math:`+j`, ``2j``: :math:`-j`).
+
+        Along each axis :math:`a\\cos jq + b\\sin jq = \\tfrac12(a - ib)e^{ijq} + \\tfrac12(a + ib)e^{-ijq}`.
+        Halving is exact in floats; each axis adds at most one rounded
+        addition to every real and imaginary part, of a sum whose magnitudes
+        are at most those of the same transform applied to :math:`|a|`. The
+        coefficient radii pass through the transform's magnitudes (the same
+        transform of the radii with every sign positive, and a factor
+        :math:`\\sqrt2` for the two parts of a complex number).
+        """
+        re = self.mid.astype(float)
+        im = np.zeros_like(re)
+        absT = np.abs(self.mid) + self.rad
+        for axis, Km in enumerate(self.K):
+            ax = axis + 1
+            if Km == 0:
+                continue
+            re, im, absT = (np.moveaxis(x, ax, -1) for x in (re, im, absT))
+            nre, nim, nabs = re.copy(), im.copy(), absT.copy()
+            for j in range(1, Km + 1):
+                c, s = 2 * j - 1, 2 * j
+                # (x - i y) / 2 and (x + i y) / 2 for x, y the complex coefficients of cos and sin
+                nre[..., c] = 0.5 * (re[..., c] + im[..., s])
+                nim[..., c] = 0.5 * (im[..., c] - re[..., s])
+                nre[..., s] = 0.5 * (re[..., c] - im[..., s])
+                nim[..., s] = 0.5 * (im[..., c] + re[..., s])
+                nabs[..., c] = nabs[..., s] = 0.5 * (absT[..., c] + absT[..., s])
+            re, im, absT = (np.moveaxis(x, -1, ax) for x in (nre, nim, nabs))
+        d = max(len(self.K), 1)
+        # |c| <= |c(mid)| + sqrt(2) * (transformed radii) + rounding of d additions and of the modulus
+        exact = np.hypot(re, im) * (1.0 + 4 * _U)
+        err = math.sqrt(2.0) * _gamma_f(d + 2) * absT
+        radii = self.rad.copy()
+        for axis, Km in enumerate(self.K):
+            if Km == 0:
+                continue
+            radii = np.moveaxis(radii, axis + 1, -1)
+            out = radii.copy()
+            for j in range(1, Km + 1):
+                c, s = 2 * j - 1, 2 * j
+                out[..., c] = out[..., s] = 0.5 * (radii[..., c] + radii[..., s])
+            radii = np.moveaxis(out, -1, axis + 1)
+        return SAFE * (exact + err + math.sqrt(2.0) * radii)
 
     def _rad_moments_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
         """The same moments of the coefficient radii and of the coefficients the grouped contraction leaves out."""
@@ -1613,7 +1678,8 @@ class TrigPolynomial:
         # centre_order bounded at the centre (float value, coefficient radii and rounding) and the
         # next order's remainder from the moments
         r3 = np.zeros((N, m, d))
-        parts = [(beta, Kb) for beta, Kb in mag.items() if sum(beta) == top + 1]
+        remainder = self._fourier_moments_to(top + 1)
+        parts = [(beta, Kb) for beta, Kb in remainder.items() if sum(beta) == top + 1]
         if third:
             parts += [
                 (beta, np.abs(T[beta]) + (rad[beta] + g_err * mag[beta])[None, :])

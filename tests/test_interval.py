@@ -361,6 +361,48 @@ def test_grouped_contraction_encloses_outputs_that_miss_variables_mpmath() -> No
                 assert abs(vals[k] - lin) <= mp(A.e[i, k])
 
 
+def test_fourier_moments_count_a_sum_of_angles_once() -> None:
+    # Closed form: f = 3 cos(2 q0 - q1) + cos q0 + sin q0 = 3 Re e^{i(2q0 - q1)} + sqrt(2) cos(q0 - pi/4);
+    # its Fourier coefficients have |c| = 3/2 at +-(2, -1) and sqrt(2)/2 at +-(1, 0), so
+    # sum |c_k| |k0|^a |k1|^b = 3 * 2^a + sqrt(2) * 1^a * 0^b, and |d^a_0 d^b_1 f| reaches 3 * 2^a
+    # (+ sqrt(2) when b = 0) where the two cosines peak together. The real basis counts
+    # 3 cos 2q0 cos q1 + 3 sin 2q0 sin q1 + cos q0 + sin q0, 6 * 2^a + 2 * 0^b.
+    q = ca.SX.sym("q", 2)
+    s0, c0, s1, c1 = ca.sin(q[0]), ca.cos(q[0]), ca.sin(q[1]), ca.cos(q[1])
+    # cos(2 q0 - q1) = cos 2q0 cos q1 + sin 2q0 sin q1, in the sines and cosines of the inputs
+    tp = TrigPolynomial(ca.Function("f", [q], [3 * ((c0 * c0 - s0 * s0) * c1 + 2 * s0 * c0 * s1) + c0 + s0]))
+    fourier, real = tp._fourier_moments_to(3), tp._mag_moments_to(3)
+    for (a, b), value in fourier.items():
+        closed = 3.0 * 2.0**a + (math.sqrt(2.0) if b == 0 else 0.0)
+        assert closed <= value[0] <= closed * (1 + 1e-10)  # the coefficient radii and safety factors
+        real_closed = 6.0 * 2.0**a + (2.0 if b == 0 else 0.0)
+        assert real_closed <= real[(a, b)][0] <= real_closed * (1 + 1e-10)
+
+
+def test_fourier_moments_bound_sampled_derivatives_and_never_exceed_the_real_ones() -> None:
+    # A random form of degree 2 in three variables: every derivative of order <= 3, sampled at
+    # 4000 seeded points of the torus (through the exact derivative of the form), stays below its
+    # Fourier moment, and no Fourier moment is above the real-basis one.
+    rng = np.random.default_rng(RNG_SEED + 11)
+    q = ca.SX.sym("q", 3)
+    basis = [[ca.SX(1.0), ca.cos(x), ca.sin(x), ca.cos(x) * ca.cos(x) - ca.sin(x) * ca.sin(x), 2 * ca.sin(x) * ca.cos(x)]
+             for x in (q[0], q[1], q[2])]
+    terms = [float(rng.normal()) * basis[0][i] * basis[1][j] * basis[2][k]
+             for i, j, k in itertools.product(range(5), repeat=3) if rng.random() < 0.3]
+    tp = TrigPolynomial(ca.Function("f", [q], [ca.vertcat(sum(terms[1:], terms[0]), sum(terms[::2]))]))
+    fourier, real = tp._fourier_moments_to(3), tp._mag_moments_to(3)
+    Q = rng.uniform(-math.pi, math.pi, (4000, 3))
+    for beta, bound in fourier.items():
+        assert np.all(bound <= real[beta])
+        t = tp
+        for axis, order in enumerate(beta):
+            for _ in range(order):
+                t = t.derivative(axis)
+        assert np.all(np.abs(t.values(Q)) <= bound)
+    order3 = sum(fourier[b] for b in fourier if sum(b) == 3)
+    assert np.all(order3 < 0.9 * sum(real[b] for b in real if sum(b) == 3))
+
+
 def test_trig_taylor_model_rejects_a_centre_order_below_three() -> None:
     tp = TrigPolynomial(_trig_function(), dims=[0, 1])
     with pytest.raises(ValueError, match="centre_order must be at least 3, got 2"):
