@@ -346,12 +346,14 @@ def test_grouped_contraction_encloses_outputs_that_miss_variables_mpmath() -> No
     c = rng.uniform(-3, 3, (30, 2))
     rad = rng.uniform(0, 0.6, (30, 2))
     A = tp.taylor_model(c, rad, mixed=True, third=True, centre_order=4)
+    # without the economized terms the affine part is the gradient at the centre
+    plain = tp.taylor_model(c, rad, mixed=True, third=True, centre_order=4, economize=False)
     vertices = [np.array(v, float) for v in itertools.product((-1, 1), repeat=2)]
     for i in range(30):
         x0, x1 = mp(c[i, 0]), mp(c[i, 1])
         for k in range(4):
-            assert abs(mp(A.g[i, k, 0]) - mpmath.diff(lambda t: ref(t, x1)[k], x0)) < 1e-12
-            assert abs(mp(A.g[i, k, 1]) - mpmath.diff(lambda t: ref(x0, t)[k], x1)) < 1e-12
+            assert abs(mp(plain.g[i, k, 0]) - mpmath.diff(lambda t: ref(t, x1)[k], x0)) < 1e-12
+            assert abs(mp(plain.g[i, k, 1]) - mpmath.diff(lambda t: ref(x0, t)[k], x1)) < 1e-12
         for u in [rng.uniform(-1, 1, 2) for _ in range(10)] + vertices:
             d = rad[i] * u
             vals = ref(mp(c[i, 0] + d[0]), mp(c[i, 1] + d[1]))
@@ -401,6 +403,32 @@ def test_fourier_moments_bound_sampled_derivatives_and_never_exceed_the_real_one
         assert np.all(np.abs(t.values(Q)) <= bound)
     order3 = sum(fourier[b] for b in fourier if sum(b) == 3)
     assert np.all(order3 < 0.9 * sum(real[b] for b in real if sum(b) == 3))
+
+
+@pytest.mark.parametrize("beta, main_closed, left_closed", [
+    # closed forms on |delta| <= r, r = (0.3, 0.5, 0.7): delta^3 = 3/4 r^2 delta +- r^3/4 (Chebyshev T_3);
+    # an even power lies in [0, r^k], so it is r^k/2 +- r^k/2; products multiply the kept parts
+    ((3, 0, 0), 0.75 * 0.09, 0.027 / 4),
+    ((2, 1, 0), 0.09 / 2, 0.09 * 0.5 / 2),
+    ((0, 2, 2), 0.25 * 0.49 / 2, 0.25 * 0.49 / 2),
+    ((3, 1, 0), 0.75 * 0.09, 0.027 * 0.5 / 4),
+    ((1, 1, 1), 1.0, 0.0),
+    ((4, 0, 0), 0.0081 / 2, 0.0081 / 2),
+])
+def test_economized_powers_hold_on_the_box(beta: tuple[int, ...], main_closed: float, left_closed: float) -> None:
+    # delta^beta = main * prod_{odd} delta_i + rho with |rho| <= left, at 2000 seeded points and the vertices
+    r = np.array([[0.3, 0.5, 0.7]])
+    odd, main, left = iv._economized(beta, r)
+    assert odd == tuple(i for i, b in enumerate(beta) if b % 2)
+    assert main[0] == pytest.approx(main_closed, rel=1e-14)
+    assert left_closed <= left[0] <= left_closed * (1 + 1e-14)
+    rng = np.random.default_rng(RNG_SEED + 12)
+    pts = np.concatenate([rng.uniform(-1, 1, (2000, 3)), np.array(list(itertools.product((-1, 0, 1), repeat=3)))])
+    for u in pts:
+        dl = [mp(x) for x in (r[0] * u)]
+        exact = mpmath.fprod(x**b for x, b in zip(dl, beta))
+        kept = mp(main[0]) * mpmath.fprod(dl[i] for i in odd)
+        assert abs(exact - kept) <= mp(left[0])
 
 
 def test_trig_taylor_model_rejects_a_centre_order_below_three() -> None:
