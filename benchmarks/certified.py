@@ -6,7 +6,7 @@
 For each robot and each of Ḡ, M̄, C̄ and M_ (or those of ``--bounds``) it runs
 the branch and bound of every method in turn (``second-order``: the default
 settings; ``second-order-centred``: the same without the Loewner bound of
-the pure second-order terms of M, on M_ only; ``second-order-unfolding``:
+the pure second-order terms of M, on M̄ and M_; ``second-order-unfolding``:
 the same without the sextic form of C̄, on C̄ only; ``second-order-third``:
 the same with only the third-order terms bounded at the box centres, the
 fourth-order remainder from the coefficient moments, on M̄, M_ and C̄;
@@ -49,7 +49,7 @@ METHODS = {
     "first-order": CertifySettings(model="first-order", sextic=False),
 }
 #: Bounds on which a method differs from ``second-order`` (it is run only on those)
-ONLY_ON = {"second-order-centred": ("M_min",), "second-order-unfolding": ("C_max",),
+ONLY_ON = {"second-order-centred": ("M_max", "M_min"), "second-order-unfolding": ("C_max",),
            "second-order-third": ("M_max", "M_min", "C_max")}
 
 

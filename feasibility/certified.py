@@ -252,7 +252,8 @@ class CertifySettings:
         out of the entrywise remainder and bounds them in the Loewner order:
         the positive semidefinite part of :math:`\\pm Q_i`, times
         :math:`r_i^2/2`, is added to every vertex matrix (see the derivation
-        page). Measured to help :math:`\\underline M` only.
+        page). On :math:`\\overline M` it pays once the terms of order 3 and 4
+        are economized (FR3 reached 1% in 98.9 s against 108.9 s).
     sextic
         Refine the :math:`\\overline C` bound of boxes near the threshold with
         the sextic form of the slice tensor (:func:`_sextic_norm_upper`),
@@ -271,12 +272,6 @@ class CertifySettings:
         fourth-order remainder by the moments. The moments hold everywhere
         and dominate the remainder on wide boxes; the deeper expansion costs
         a larger contraction. Measured to pay on M and C, not on G.
-    rotated
-        The eigenvalue bounds (``"M_max"``, ``"M_min"``) whose remainder is
-        also bounded in the eigenvector basis of the box centre: the terms
-        bounded at the centre are rotated into that basis before their
-        magnitudes are taken (:func:`_rotated_majorant`), and the smaller of
-        the two majorants is used at each vertex.
     """
 
     batch: int = 256
@@ -287,11 +282,10 @@ class CertifySettings:
     use_base_invariance: bool = True
     history_every_s: float = 1.0
     model: str = "second-order"
-    loewner: tuple[str, ...] = ("M_min",)
+    loewner: tuple[str, ...] = ("M_min", "M_max")
     sextic: bool = True
     processes: int = 1
     fourth_order: tuple[str, ...] = ("M_max", "M_min", "C_max")
-    rotated: tuple[str, ...] = ("M_max", "M_min")
 
 
 # --- rigorous eigenvalue bounds of float symmetric matrices -------------------------
@@ -355,8 +349,7 @@ _SIGMAS = np.array([1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 1e-2, 3e-3, 1e-3, 1e-4])
 
 
 def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_norm: np.ndarray, E: np.ndarray,
-                          largest: bool, comparison: bool = True,
-                          rotated: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                          largest: bool, comparison: bool = True) -> np.ndarray:
     """Rigorous bound of :math:`\\lambda_{\\max}(A + P)` (or :math:`-\\lambda_{\\min}`) for every :math:`|P| \\le E`.
 
     Parameters
@@ -370,14 +363,6 @@ def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_nor
         returned negated (False).
     comparison
         Also use the comparison-matrix bound (one more eigenvalue problem per matrix).
-    rotated
-        Optional ``(X0, eta0, E0)``: float matrices ``X0`` within ``eta0``
-        (spectral norm) of an orthogonal :math:`Q_0`, and a majorant ``E0`` of
-        :math:`|Q_0^\\top P Q_0|` (:func:`_rotated_majorant`), broadcast like
-        ``E``. Then also
-        :math:`|Q^\\top P Q| \\le (|X_0^\\top X| + \\zeta)^\\top E_0 (|X_0^\\top X| + \\zeta)`,
-        :math:`\\zeta = \\gamma_n|X_0|^\\top|X| + \\eta_0(1 + \\eta) + \\eta`, and the
-        smaller of the two majorants is kept entry by entry.
 
     Notes
     -----
@@ -404,13 +389,6 @@ def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_nor
     n = lam.shape[-1]
     absX = np.abs(X) + f_norm[..., None, None]
     Eh = np.swapaxes(absX, -1, -2) @ E @ absX
-    if rotated is not None:
-        X0, eta0, E0 = rotated
-        W = np.swapaxes(X0, -1, -2) @ X
-        zeta = (_gamma(n) * (np.swapaxes(np.abs(X0), -1, -2) @ np.abs(X))
-                + (eta0[..., None, None] * (1.0 + f_norm[..., None, None]) + f_norm[..., None, None]))
-        absW = np.abs(W) + zeta
-        Eh = np.minimum(Eh, np.swapaxes(absW, -1, -2) @ E0 @ absW)
     Eh = SAFE * (SAFE * Eh + eps[..., None, None]) + TINY
     t = n - 1 if largest else 0
     sgn = 1.0 if largest else -1.0
@@ -438,58 +416,6 @@ def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_nor
     zmax = zmax + zeps + 4.0 * _U * np.max(np.abs(np.einsum("...ii->...i", B)), axis=-1)
     best = np.minimum(best, np.where(np.isfinite(zmax), zmax, np.inf))
     return up(up(best))
-
-
-def _rotated_majorant(X0: np.ndarray, eta0: np.ndarray, D: np.ndarray, w: np.ndarray,
-                      E_rest: np.ndarray) -> np.ndarray:
-    """Entrywise majorant of :math:`|Q_0^\\top P Q_0|` for the remainder :math:`P` of a matrix model.
-
-    Parameters
-    ----------
-    X0, eta0
-        Float eigenvectors ``(N, n, n)`` of the centre matrices and the bound
-        of :math:`\\|X_0^\\top X_0 - I\\|_2` (:func:`eig_bounds`); :math:`Q_0` is
-        the orthogonal polar factor of :math:`X_0`.
-    D, w
-        The terms bounded at the centre (:attr:`feasibility.interval.AffineForm.terms`):
-        symmetric float matrices ``(N, n, n, T)`` and weights ``(N, T)``,
-        :math:`P = \\sum_t s_t D_t + P'` with :math:`|s_t| \\le w_t`.
-    E_rest
-        Entrywise majorant ``(N, n, n)`` of the rest :math:`P'`.
-
-    Notes
-    -----
-    :math:`|Q_0^\\top P Q_0| \\le \\sum_t w_t|Q_0^\\top D_t Q_0| + |Q_0|^\\top E' |Q_0|`.
-    With :math:`Q_0 = X_0 + \\Delta`, :math:`\\|\\Delta\\|_2 \\le \\eta_0`, every entry of
-    :math:`Q_0^\\top D Q_0 - X_0^\\top D X_0` is at most :math:`\\eta_0(2+\\eta_0)\\|D\\|_F`
-    and :math:`|Q_0| \\le |X_0| + \\eta_0`. The rotated terms come from one
-    product per box of the :math:`n(n+1)/2` distinct entries (a sum of
-    :math:`n(n+1)/2` products of three floats, within :math:`\\gamma_{n(n+1)/2+4}`
-    of the exact rotation of :math:`|D|`, Higham eq. 3.13).
-    """
-    N, n = X0.shape[0], X0.shape[-1]
-    iu, ju = np.triu_indices(n)
-    P = iu.size
-    # R_ab = sum_i X_ia X_ib D_ii + sum_{i<j} (X_ia X_jb + X_ja X_ib) D_ij, for a <= b
-    XX = X0[:, :, :, None, None] * X0[:, None, None, :, :]  # (N, i, a, j, b) = X_ia X_jb
-    K = XX[:, iu, :, ju, :]  # (P_ij, N, a, b) with i <= j
-    K = np.moveaxis(K, 0, -1)  # (N, a, b, P_ij)
-    K = K + np.where((iu == ju)[None, None, None, :], 0.0, np.moveaxis(XX[:, ju, :, iu, :], 0, -1))
-    K = K[:, iu, ju, :]  # (N, P_ab, P_ij)
-    Du = D[:, iu, ju, :]  # (N, P_ij, T)
-    R = np.abs(K @ Du)  # (N, P_ab, T)
-    Ec_u = np.einsum("npt,nt->np", R, w)
-    absX = np.abs(X0)
-    Ec = np.einsum("nt,nijt->nij", w, np.abs(D))  # the magnitudes the rotation replaces
-    fro = np.einsum("nt,nt->n", w, np.sqrt(np.einsum("nijt,nijt->nt", D, D)))
-    tilde = np.zeros((N, n, n))
-    tilde[:, iu, ju] = Ec_u * (1.0 + _gamma(P + 2))
-    tilde = tilde + np.swapaxes(np.triu(tilde, 1), 1, 2)
-    tilde = tilde + _gamma(P + 4) * (np.swapaxes(absX, 1, 2) @ Ec @ absX)
-    tilde = tilde + (eta0 * (2.0 + eta0) * fro)[:, None, None]
-    Xe = absX + eta0[:, None, None]
-    tilde = tilde + np.swapaxes(Xe, 1, 2) @ E_rest @ Xe
-    return SAFE * SAFE * tilde + TINY
 
 
 def _sym_majorant_norm(E: np.ndarray) -> np.ndarray:
@@ -549,8 +475,7 @@ def _select(A: AffineForm, index: np.ndarray) -> AffineForm:
     """The outputs ``index`` (any shape, flattened) of a model."""
     k = index.reshape(-1)
     return AffineForm(A.c[:, k], A.g[:, k], A.e[:, k], A.share[:, k], None if A.h is None else A.h[:, k],
-                      None if A.q is None else A.q[:, k],
-                      None if A.terms is None else (A.terms[0][:, k], A.terms[1]))
+                      None if A.q is None else A.q[:, k])
 
 
 class _TrigTerm(_TermModel):
@@ -561,17 +486,16 @@ class _TrigTerm(_TermModel):
     """
 
     def __init__(self, tp: TrigPolynomial, index: np.ndarray, mixed: bool, diagonal: bool = False,
-                 centre_order: int = 3, split_terms: bool = False) -> None:
+                 centre_order: int = 3) -> None:
         self.tp = tp
         self.index = index
         self.mixed = mixed
         self.diagonal = diagonal
         self.centre_order = centre_order
-        self.split_terms = split_terms
 
     def affine(self, centre, radius):
         A = self.tp.taylor_model(centre, radius, mixed=self.mixed, third=self.mixed, diagonal=self.diagonal,
-                                 centre_order=self.centre_order, split_terms=self.split_terms)
+                                 centre_order=self.centre_order)
         return _select(A, self.index)
 
     @property
@@ -651,14 +575,6 @@ def _vertex_offsets(A: AffineForm, radius: np.ndarray, signs: np.ndarray) -> tup
         mag = mag + np.sum(np.abs(Hr), axis=-1)
         terms += iu.size
     return off, SAFE * _gamma(2 * terms + 6) * mag + TINY
-
-
-def _terms_magnitude(A: AffineForm) -> np.ndarray | float:
-    """What the model's error adds for its terms bounded at the centre (:attr:`~feasibility.interval.AffineForm.terms`)."""
-    if A.terms is None:
-        return 0.0
-    D, w = A.terms
-    return SAFE * np.einsum("nt,nmt->nm", w, np.abs(D)) + TINY
 
 
 def _spread(A: AffineForm, radius: np.ndarray) -> np.ndarray:
@@ -825,49 +741,29 @@ class _Eigen(_Quantity):
             E = E + err.reshape(N, n, n) + _U * np.abs(Mc) + _U * np.max(np.abs(Av), axis=1)
             lmin, lmax, eps, X, lam, fn = eig_bounds(Av, full=True)
             E = np.maximum(E, E.swapaxes(1, 2))
-            rot = None
-            if A.terms is not None:
-                D = A.terms[0].reshape(N, n, n, -1)
-                w = A.terms[1]
-                # the magnitudes of the terms in the entrywise majorant; in the centre's eigenvector basis
-                # their rotation, with its cancellations
-                rot = self._rotated(Mc, D, w, E)
-                E = E + _terms_magnitude(A).reshape(N, n, n)
             ext = up(lmax + eps) if self.largest else up(eps - lmin)
             # both bound the perturbed extreme eigenvalue at a vertex, which is largest at a vertex: the box
             # bound is the largest over the vertices of the smaller of the two. Weyl's at every vertex; the
             # Gershgorin and comparison bounds only where it is above the threshold (everywhere if none)
-            norm = _sym_majorant_norm(E)
-            if rot is not None:  # the spectral norm is invariant under the orthogonal Q0
-                norm = np.minimum(norm, _sym_majorant_norm(rot[2]))
-            bound = up(ext + norm[:, None])
+            bound = up(ext + _sym_majorant_norm(E)[:, None])
             hard = bound > threshold
             if not math.isfinite(threshold) or hard.all():
-                bound = np.minimum(bound, extreme_eig_perturbed(
-                    lam, X, eps, fn, E[:, None], self.largest, self.comparison,
-                    None if rot is None else tuple(x[:, None] for x in rot)))
+                bound = np.minimum(bound, extreme_eig_perturbed(lam, X, eps, fn, E[:, None], self.largest,
+                                                                self.comparison))
             elif hard.any():
                 at = np.nonzero(hard)
-                bound[at] = np.minimum(bound[at], extreme_eig_perturbed(
-                    lam[at], X[at], eps[at], fn[at], E[at[0]], self.largest, self.comparison,
-                    None if rot is None else tuple(x[at[0]] for x in rot)))
+                bound[at] = np.minimum(bound[at], extreme_eig_perturbed(lam[at], X[at], eps[at], fn[at], E[at[0]],
+                                                                        self.largest, self.comparison))
             ub = np.max(bound, axis=1)
         else:
             lmin, lmax, eps, X, lam, fn = eig_bounds(Mc, full=True)
-            E = E + (_spread(A, radius) + _terms_magnitude(A)).reshape(N, n, n)
+            E = E + _spread(A, radius).reshape(N, n, n)
             E = np.maximum(E, E.swapaxes(1, 2))
             ext = up(lmax + eps) if self.largest else up(eps - lmin)
             weyl = up(ext + _sym_majorant_norm(E))
             # both are rigorous (every float step rounded up): keep the smaller
             ub = np.minimum(weyl, extreme_eig_perturbed(lam, X, eps, fn, E, self.largest, self.comparison))
         return np.where(np.isnan(ub), np.inf, ub), self._score(A, radius)
-
-    @staticmethod
-    def _rotated(Mc: np.ndarray, D: np.ndarray, w: np.ndarray,
-                 E_rest: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(X0, eta0, E0)`` of :func:`extreme_eig_perturbed`: the eigenvectors of the centre matrices ``Mc``."""
-        _, _, _, X0, _, eta0 = eig_bounds(Mc, full=True)
-        return X0, eta0, _rotated_majorant(X0, eta0, D, w, E_rest)
 
     def value(self, x):
         N, n = x.shape[0], self.n
@@ -879,7 +775,7 @@ class _Eigen(_Quantity):
         n = self.n
         A = self.model.affine(x[None, :], np.zeros((1, self.d)))
         Mc = A.c.reshape(1, n, n)
-        E = (A.e + _terms_magnitude(A)).reshape(1, n, n)
+        E = A.e.reshape(1, n, n)
         E = np.maximum(E, E.swapaxes(1, 2))
         lmin, lmax, eps, _ = eig_bounds(Mc)
         # a lower bound of the maximised quantity at x (Weyl, point enclosure)
@@ -1659,8 +1555,7 @@ class _Builder:
             emb = _Embedding(self.fixed, tuple(tp.dims))
             model: _TermModel = _TrigTerm(tp, _upper_triangle_index(n), self.second_order,
                                           diagonal=self.second_order and name in self.settings.loewner,
-                                          centre_order=self._centre_order(name),
-                                          split_terms=self.second_order and name in self.settings.rotated)
+                                          centre_order=self._centre_order(name))
         else:
             emb = _Embedding(self.fixed, tuple(_depends(self.dyn.M(self.q_inv), self.q, n)))
             model = _GraphTerm(fM, emb, n)

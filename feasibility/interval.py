@@ -848,14 +848,6 @@ class AffineForm:
 
         With :math:`\\tau_i = \\delta_i^2` taken as a variable of its own the
         model is affine in each pair :math:`(\\delta_i, \\tau_i)`.
-    terms
-        Optional ``(D, w)``: float derivatives at the centres ``(N, m, T)``
-        and weights ``(N, T)``. When given, ``e`` does not count the terms
-        :math:`\\sum_t |D_t|\\,w_t` (it keeps their float and coefficient
-        errors), and the model's error is ``e`` plus that sum. A quantity of
-        several outputs can then bound the terms of a linear combination of
-        the outputs by the same combination of ``D``, with its cancellations,
-        rather than by the combination of the magnitudes.
     """
 
     c: np.ndarray
@@ -864,7 +856,6 @@ class AffineForm:
     share: np.ndarray
     h: np.ndarray | None = None
     q: np.ndarray | None = None
-    terms: tuple[np.ndarray, np.ndarray] | None = None
 
     def interval(self, r: np.ndarray) -> Pair:
         """Interval enclosure ``c -/+ (|g| r + e)``.
@@ -1592,7 +1583,7 @@ class TrigPolynomial:
 
     def taylor_model(self, centre: np.ndarray, radius: np.ndarray, mixed: bool = False,
                      third: bool = False, diagonal: bool = False, centre_order: int = 3,
-                     split_terms: bool = False, economize: bool = True) -> AffineForm:
+                     economize: bool = True) -> AffineForm:
         """First-order Taylor model over boxes from the exact second-order expansion at the centres.
 
         Parameters
@@ -1620,12 +1611,6 @@ class TrigPolynomial:
             Keep the pure second derivatives as the part ``q`` of the model
             (:class:`AffineForm`): ``c`` is then :math:`f(c)` and ``e`` drops
             :math:`\\tfrac14\\sum_i |f_{ii}| r_i^2`.
-        split_terms
-            Return the terms bounded at the centre (orders 3 to
-            ``centre_order`` with ``third``, and the centred pure second-order
-            terms :math:`\\tfrac14|f_{ii}|r_i^2` unless ``diagonal``) as
-            :attr:`AffineForm.terms` instead of counting their magnitudes
-            in ``e``.
         economize
             With ``third``, move the part of each term of order 3 to
             ``centre_order`` that is constant, affine or (with ``mixed``)
@@ -1696,18 +1681,12 @@ class TrigPolynomial:
             off = np.abs(H) * radius[:, None, :, None] * radius[:, None, None, :]
             off_i = 0.5 * (off.sum(axis=3) - np.einsum("nmii->nmi", off))
         # what e counts of the second-order part; the split score counts the diagonal either way
-        counted = off_i if diagonal or split_terms else diag + off_i
+        counted = off_i if diagonal else diag + off_i
         share += diag + off_i
-        terms_D: list[np.ndarray] = []
-        terms_w: list[np.ndarray] = []
-        if split_terms and not diagonal:
-            terms_D += [H[:, :, i, i] for i in range(d)]
-            terms_w += [0.25 * r2[:, i] for i in range(d)]
         # terms of order 3 and up: the remainder from the moments; or, with third, orders 3 to
         # centre_order bounded at the centre (float value, coefficient radii and rounding) and the
         # next order's remainder from the moments
         r3 = np.zeros((N, m, d))
-        r3_e = np.zeros((N, m))  # what e counts of orders 3 and up, with split_terms
         remainder = self._fourier_moments_to(top + 1)
         parts = [(beta, Kb, None) for beta, Kb in remainder.items() if sum(beta) == top + 1]
         if third:
@@ -1723,7 +1702,6 @@ class TrigPolynomial:
             order = sum(beta)
             coef = 1.0 / math.prod(math.factorial(b) for b in beta)  # multinomial / order!
             prod_r = np.prod(radius ** np.array(beta), axis=1)  # (N,)
-            rest_r = prod_r
             if at_centre is not None and economize:
                 odd, main, left = _economized(beta, radius)
                 if len(odd) == 0 or len(odd) == 1 or (len(odd) == 2 and mixed):
@@ -1736,7 +1714,6 @@ class TrigPolynomial:
                         h_add[:, :, odd[0], odd[1]] += part
                         h_add[:, :, odd[1], odd[0]] += part
                     moved += np.abs(part) * np.prod(radius[:, list(odd)], axis=1)[:, None]
-                    rest_r = left
                     Kb = np.abs(T[beta]) * (left / np.maximum(prod_r, 1e-300))[:, None] \
                         + (rad[beta] + g_err * mag[beta])[None, :]
             term = coef * np.atleast_2d(Kb) * prod_r[:, None]
@@ -1744,34 +1721,20 @@ class TrigPolynomial:
             for i in range(d):
                 if beta[i]:
                     r3[:, :, i] += term * (beta[i] / order)
-            if split_terms:
-                if at_centre is None:
-                    r3_e += term
-                else:  # e keeps the errors of the float derivative, the sum of terms its value
-                    r3_e += coef * (rad[beta] + g_err * mag[beta])[None, :] * prod_r[:, None]
-                    terms_D.append(T[beta])
-                    terms_w.append(coef * rest_r)
         share += r3
         c = c + c_add
         g = g + g_add
         # the float sums of the moved parts: gamma_4 of each magnitude, over the box
         e = e + _gamma_f(4 + len(parts)) * moved
         rounding = _U * (np.abs(c) + np.abs(f0)) + _gamma_f(d + 3) * diag.sum(axis=2)
-        counted = counted + (np.zeros_like(r3) if split_terms else r3)
-        e = e + np.sum(counted, axis=2) + r3_e + rounding
+        e = e + np.sum(counted + r3, axis=2) + rounding
         h = None
         idx = np.arange(d)
         if mixed:
             h = H.copy() + h_add
             h[:, :, idx, idx] = 0.0
         q = H[:, :, idx, idx].copy() if diagonal else None
-        terms = None
-        if split_terms:
-            # weights rounded up: a float product of at most d + 1 factors is within gamma_{d+1} of exact
-            w = np.stack(terms_w, axis=1) if terms_w else np.zeros((N, 0))
-            terms = (np.stack(terms_D, axis=2) if terms_D else np.zeros((N, m, 0)),
-                     SAFE * (1.0 + _gamma_f(d + 2)) * w)
-        return AffineForm(c, g, SAFE * SAFE * e + TINY, share, h, q, terms)
+        return AffineForm(c, g, SAFE * SAFE * e + TINY, share, h, q)
 
     def values(self, q: np.ndarray) -> np.ndarray:
         """Float values at configurations (for checks).
