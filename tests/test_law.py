@@ -110,12 +110,17 @@ def test_abf_batches_with_random_disturbance_are_bit_for_bit_unchanged(r2) -> No
     assert np.array_equal(rr.q[-1], _hex(["0x1.08f717be30123p-2", "-0x1.366ca65e9152bp-3"]))
 
 
-def test_abf_radau_is_bit_for_bit_unchanged(r2) -> None:
+def test_abf_radau_is_unchanged_to_rounding(r2) -> None:
+    # The adaptive run steps with scipy's Radau, whose float arithmetic is scipy's and numpy's: with the
+    # packages of 2026-12-22 (scipy 1.17.1, numpy 2.4.6) the recorded end moved by 3 and 5 ulps
+    # (6.4e-16 and 6.7e-16 relative). The law's own arithmetic is held bit for bit by the fixed-step
+    # runs above; here a few ulps of the integrator's rounding are allowed, far below what any change
+    # of the law would move.
     ctrl, q0, v0 = r2_setup()
     sim = Simulator(r2, ctrl, Disturbance(uniform_bound_Nm=[0.0, 0.0], **_SIN_DIST), compiled=False)
     r = sim.run_adaptive(q0, v0, 0.05)
     assert r.t_s.size == 51
-    assert np.array_equal(r.q[-1], _hex(["0x1.0bf9e4a110608p-1", "0x1.a571b1d6f3ba3p-1"]))
+    assert_allclose(r.q[-1], _hex(["0x1.0bf9e4a110608p-1", "0x1.a571b1d6f3ba3p-1"]), rtol=1e-14, atol=0.0)
 
 
 # ---------------------------------------------------------------------------
