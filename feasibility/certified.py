@@ -81,6 +81,7 @@ from .interval import (
     IntervalFunction,
     TrigPolynomial,
     down,
+    triple_products,
     trig_degrees,
     up,
 )
@@ -475,7 +476,7 @@ def _select(A: AffineForm, index: np.ndarray) -> AffineForm:
     """The outputs ``index`` (any shape, flattened) of a model."""
     k = index.reshape(-1)
     return AffineForm(A.c[:, k], A.g[:, k], A.e[:, k], A.share[:, k], None if A.h is None else A.h[:, k],
-                      None if A.q is None else A.q[:, k])
+                      None if A.q is None else A.q[:, k], None if A.h3 is None else A.h3[:, k])
 
 
 class _TrigTerm(_TermModel):
@@ -560,6 +561,7 @@ def _vertex_offsets(A: AffineForm, radius: np.ndarray, signs: np.ndarray) -> tup
     """The model's variation at every vertex of the radius box, and the bound of its float rounding.
 
     Returns ``(N, V, m)`` values of :math:`\\sum_i g_i s_i r_i + \\sum_{i<j} h_{ij} s_i s_j r_i r_j`
+    (:math:`+ \\sum_{i<j<k} h3_{ijk} s_is_js_k r_ir_jr_k` with ``h3``)
     for the sign vectors ``signs`` ``(V, d)``, and ``(N, m)`` rounding bounds
     (a sum of rounded products, Higham's :math:`\\gamma`).
     """
@@ -574,6 +576,11 @@ def _vertex_offsets(A: AffineForm, radius: np.ndarray, signs: np.ndarray) -> tup
         off = off + np.einsum("nmp,vp->nvm", Hr, signs[:, iu] * signs[:, ju])
         mag = mag + np.sum(np.abs(Hr), axis=-1)
         terms += iu.size
+    if A.h3 is not None and A.h3.shape[-1]:
+        H3r = A.h3 * triple_products(radius)[:, None, :]
+        off = off + np.einsum("nmp,vp->nvm", H3r, triple_products(signs))
+        mag = mag + np.sum(np.abs(H3r), axis=-1)
+        terms += A.h3.shape[-1]
     return off, SAFE * _gamma(2 * terms + 6) * mag + TINY
 
 
@@ -584,6 +591,8 @@ def _spread(A: AffineForm, radius: np.ndarray) -> np.ndarray:
         s = s + 0.5 * np.einsum("nmij,ni,nj->nm", np.abs(A.h), radius, radius)
     if A.q is not None:
         s = s + 0.5 * np.einsum("nmd,nd->nm", np.abs(A.q), radius * radius)
+    if A.h3 is not None:
+        s = s + np.einsum("nmp,np->nm", np.abs(A.h3), triple_products(radius))
     return SAFE * SAFE * s + TINY
 
 

@@ -848,6 +848,12 @@ class AffineForm:
 
         With :math:`\\tau_i = \\delta_i^2` taken as a variable of its own the
         model is affine in each pair :math:`(\\delta_i, \\tau_i)`.
+    h3
+        Optional ``(N, m, P)`` coefficients of the products
+        :math:`\\delta_i\\delta_j\\delta_k`, :math:`i < j < k`, in the order of
+        :func:`triples`; the model then also holds
+        :math:`\\sum_{i<j<k} h3_{ijk}\\,\\delta_i\\delta_j\\delta_k`, still affine in
+        each :math:`\\delta_i` separately.
     """
 
     c: np.ndarray
@@ -856,6 +862,7 @@ class AffineForm:
     share: np.ndarray
     h: np.ndarray | None = None
     q: np.ndarray | None = None
+    h3: np.ndarray | None = None
 
     def interval(self, r: np.ndarray) -> Pair:
         """Interval enclosure ``c -/+ (|g| r + e)``.
@@ -870,8 +877,23 @@ class AffineForm:
             rho = rho + 0.5 * np.einsum("nmij,ni,nj->nm", np.abs(self.h), r, r)
         if self.q is not None:
             rho = rho + 0.5 * np.einsum("nmd,nd->nm", np.abs(self.q), r * r)
+        if self.h3 is not None:
+            rho = rho + np.einsum("nmp,np->nm", np.abs(self.h3), triple_products(r))
         rho = SAFE * SAFE * rho + TINY
         return down(self.c - rho), up(self.c + rho)
+
+
+@functools.cache
+def triples(d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Index arrays ``(i, j, k)`` of the triples :math:`i < j < k` of ``d`` variables (the layout of :attr:`AffineForm.h3`)."""
+    t = np.array(list(itertools.combinations(range(d), 3)), dtype=int).reshape(-1, 3)
+    return t[:, 0], t[:, 1], t[:, 2]
+
+
+def triple_products(x: np.ndarray) -> np.ndarray:
+    """``(..., P)`` products :math:`x_ix_jx_k` over the triples of :func:`triples` of ``x`` ``(..., d)``."""
+    i, j, k = triples(x.shape[-1])
+    return x[..., i] * x[..., j] * x[..., k]
 
 
 def _rho(g: np.ndarray | None, r: np.ndarray) -> np.ndarray | float:
@@ -1697,6 +1719,8 @@ class TrigPolynomial:
         c_add = np.zeros((N, m))
         g_add = np.zeros((N, m, d))
         h_add = np.zeros((N, m, d, d)) if mixed else None
+        tri = {t: p for p, t in enumerate(zip(*triples(d)))} if mixed and economize else {}
+        h3 = np.zeros((N, m, len(tri))) if tri else None
         moved = np.zeros((N, m))  # magnitudes moved into c, g, h (for their rounding)
         for beta, Kb, at_centre in parts:
             order = sum(beta)
@@ -1704,7 +1728,12 @@ class TrigPolynomial:
             prod_r = np.prod(radius ** np.array(beta), axis=1)  # (N,)
             if at_centre is not None and economize:
                 odd, main, left = _economized(beta, radius)
-                if len(odd) == 0 or len(odd) == 1 or (len(odd) == 2 and mixed):
+                if len(odd) == 3 and odd in tri and order == 3:
+                    # a product of three distinct first powers: multi-affine, kept whole at the vertices
+                    h3[:, :, tri[odd]] += coef * T[beta]
+                    moved += np.abs(coef * T[beta]) * np.prod(radius[:, list(odd)], axis=1)[:, None]
+                    Kb = (rad[beta] + g_err * mag[beta])[None, :]
+                elif len(odd) == 0 or len(odd) == 1 or (len(odd) == 2 and mixed):
                     part = coef * T[beta] * main[:, None]  # (N, m): the coefficient of prod_{odd} delta_i
                     if not odd:
                         c_add += part
@@ -1734,7 +1763,7 @@ class TrigPolynomial:
             h = H.copy() + h_add
             h[:, :, idx, idx] = 0.0
         q = H[:, :, idx, idx].copy() if diagonal else None
-        return AffineForm(c, g, SAFE * SAFE * e + TINY, share, h, q)
+        return AffineForm(c, g, SAFE * SAFE * e + TINY, share, h, q, h3)
 
     def values(self, q: np.ndarray) -> np.ndarray:
         """Float values at configurations (for checks).

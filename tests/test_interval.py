@@ -431,6 +431,36 @@ def test_economized_powers_hold_on_the_box(beta: tuple[int, ...], main_closed: f
         assert abs(exact - kept) <= mp(left[0])
 
 
+def test_trig_taylor_model_with_triple_products_encloses_values_mpmath() -> None:
+    # Three variables: the products delta_0 delta_1 delta_2 of the third-order terms are kept in h3
+    # and evaluated with the model; c + g d + sum h_ij d_i d_j + h3 d_0 d_1 d_2 +- e holds against the
+    # closed form in mpmath at seeded points and at the vertices of each box.
+    q = ca.SX.sym("q", 3)
+    s0, c0, s1, c1, s2, c2 = (f(q[i]) for i in range(3) for f in (ca.sin, ca.cos))
+    tp = TrigPolynomial(ca.Function("f", [q], [s0 * s1 * s2 + 2 * c0 * s1 * c2 * c2 - c1 * s2]))
+    rng = np.random.default_rng(RNG_SEED + 13)
+    c = rng.uniform(-3, 3, (30, 3))
+    rad = rng.uniform(0, 0.6, (30, 3))
+    A = tp.taylor_model(c, rad, mixed=True, third=True, centre_order=4)
+    assert A.h3 is not None and A.h3.shape == (30, 1, 1)
+    assert np.all(np.abs(A.h3) > 0)
+
+    def ref(x0, x1, x2):
+        return (mpmath.sin(x0) * mpmath.sin(x1) * mpmath.sin(x2)
+                + 2 * mpmath.cos(x0) * mpmath.sin(x1) * mpmath.cos(x2) ** 2 - mpmath.cos(x1) * mpmath.sin(x2))
+
+    vertices = [np.array(v, float) for v in itertools.product((-1, 1), repeat=3)]
+    for i in range(30):
+        for u in [rng.uniform(-1, 1, 3) for _ in range(20)] + vertices:
+            d = rad[i] * u
+            dm = [mp(x) for x in d]
+            val = ref(*(mp(c[i, k] + d[k]) for k in range(3)))
+            lin = mp(A.c[i, 0]) + sum(mp(A.g[i, 0, k]) * dm[k] for k in range(3))
+            lin += sum(mp(A.h[i, 0, a, b]) * dm[a] * dm[b] for a, b in ((0, 1), (0, 2), (1, 2)))
+            lin += mp(A.h3[i, 0, 0]) * dm[0] * dm[1] * dm[2]
+            assert abs(val - lin) <= mp(A.e[i, 0])
+
+
 def test_trig_taylor_model_rejects_a_centre_order_below_three() -> None:
     tp = TrigPolynomial(_trig_function(), dims=[0, 1])
     with pytest.raises(ValueError, match="centre_order must be at least 3, got 2"):
