@@ -350,7 +350,7 @@ _SIGMAS = np.array([1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 1e-2, 3e-3, 1e-3, 1e-4])
 
 
 def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_norm: np.ndarray, E: np.ndarray,
-                          largest: bool, comparison: bool = True) -> np.ndarray:
+                          largest: bool, comparison: bool = True, threshold: float = math.inf) -> np.ndarray:
     """Rigorous bound of :math:`\\lambda_{\\max}(A + P)` (or :math:`-\\lambda_{\\min}`) for every :math:`|P| \\le E`.
 
     Parameters
@@ -364,6 +364,9 @@ def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_nor
         returned negated (False).
     comparison
         Also use the comparison-matrix bound (one more eigenvalue problem per matrix).
+    threshold
+        Use the comparison matrix only where Gershgorin's bound is above this
+        (everywhere when it is infinite).
 
     Notes
     -----
@@ -385,15 +388,33 @@ def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_nor
         \\qquad x^\\top(\\hat\\Lambda + F')x \\le |x|^\\top(\\hat\\Lambda + \\hat E)|x|,
 
     (the optimal diagonal scaling of Gershgorin's discs; its float
-    eigenvalue made rigorous by :func:`eig_bounds`) is returned.
+    eigenvalue made rigorous by :func:`lambda_max_upper`) is returned.
     """
-    n = lam.shape[-1]
+    Eh, lam_s = _rotated_majorant(lam, X, eps, f_norm, E, largest)
+    best = _gershgorin_upper(Eh, lam_s, largest)
+    if not comparison:
+        return best
+    # the comparison matrix (where the discs are above the threshold)
+    hard = best > threshold if math.isfinite(threshold) else np.ones(best.shape, dtype=bool)
+    if hard.any():
+        at = np.nonzero(hard)
+        best[at] = np.minimum(best[at], _comparison_upper(Eh[at], lam_s[at]))
+    return best
+
+
+def _rotated_majorant(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_norm: np.ndarray, E: np.ndarray,
+                      largest: bool) -> tuple[np.ndarray, np.ndarray]:
+    """:math:`\\hat E` and :math:`\\sigma\\hat\\lambda` of :func:`extreme_eig_perturbed`."""
     absX = np.abs(X) + f_norm[..., None, None]
     Eh = np.swapaxes(absX, -1, -2) @ E @ absX
     Eh = SAFE * (SAFE * Eh + eps[..., None, None]) + TINY
+    return Eh, (1.0 if largest else -1.0) * lam
+
+
+def _gershgorin_upper(Eh: np.ndarray, lam_s: np.ndarray, largest: bool) -> np.ndarray:
+    """The scaled Gershgorin bound of :func:`extreme_eig_perturbed`."""
+    n = lam_s.shape[-1]
     t = n - 1 if largest else 0
-    sgn = 1.0 if largest else -1.0
-    lam_s = sgn * lam  # bound the largest of sgn * eigenvalues from above
     row_t = Eh[..., t, :]
     off_t = np.sum(row_t, axis=-1) - row_t[..., t]
     mask = np.ones(n, dtype=bool)
@@ -401,22 +422,73 @@ def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_nor
     Eo = Eh[..., mask, :]  # rows j != t
     rest_o = np.sum(Eo[..., mask], axis=-1)  # columns k != t (the diagonal k = j included)
     col_t = Eo[..., t]
-    sig = _SIGMAS.reshape((-1,) + (1,) * lam.ndim)  # (S, ..., 1)
+    sig = _SIGMAS.reshape((-1,) + (1,) * lam_s.ndim)  # (S, ..., 1)
     # each disc is lambda + (non-negative sum); 4u of every magnitude covers the rounding
     grow = 1.0 + 8.0 * _U
     lt = lam_s[..., t]
     disc_t = lt + grow * (row_t[..., t] + sig[..., 0] * off_t) + 4.0 * _U * np.abs(lt)
     lo_ = lam_s[..., mask]
     disc_o = np.max(lo_ + grow * (rest_o + col_t / sig) + 4.0 * _U * np.abs(lo_), axis=-1)
-    best = np.min(np.maximum(disc_t, disc_o), axis=0)
-    if not comparison:
-        return up(up(best))
-    # the comparison matrix: x^T (Lambda + F') x <= |x|^T (Lambda + E_hat) |x| for every unit x
-    B = Eh + np.einsum("...i,ij->...ij", lam_s, np.eye(n))
-    _, zmax, zeps, _ = eig_bounds(B)
-    zmax = zmax + zeps + 4.0 * _U * np.max(np.abs(np.einsum("...ii->...i", B)), axis=-1)
-    best = np.minimum(best, np.where(np.isfinite(zmax), zmax, np.inf))
-    return up(up(best))
+    return up(up(np.min(np.maximum(disc_t, disc_o), axis=0)))
+
+
+def _comparison_upper(Eh: np.ndarray, lam_s: np.ndarray) -> np.ndarray:
+    """The comparison-matrix bound of :func:`extreme_eig_perturbed`:
+    :math:`x^\\top(\\hat\\Lambda + F')x \\le |x|^\\top(\\hat\\Lambda + \\hat E)|x|` for every unit :math:`x`."""
+    n = lam_s.shape[-1]
+    B = Eh + lam_s[..., None] * np.eye(n)
+    return up(lambda_max_upper(B) + 4.0 * _U * np.max(np.abs(np.einsum("...ii->...i", B)), axis=-1))
+
+
+def lambda_max_upper(B: np.ndarray) -> np.ndarray:
+    """Rigorous upper bounds of :math:`\\lambda_{\\max}` of symmetric float matrices ``B`` ``(..., n, n)``.
+
+    Notes
+    -----
+    With :math:`\\mu` the float largest eigenvalue plus a margin of
+    :math:`10^{-12}` of the matrix's size, the float matrix
+    :math:`C = \\mathrm{fl}(\\mu I - B)` differs from :math:`\\mu I - B` on its
+    diagonal only, by at most :math:`2u|C_{ii}|`. When the float Cholesky
+    factorization of :math:`C` runs to completion, its factor satisfies
+    :math:`\\hat L\\hat L^\\top = C + \\Delta` with
+    :math:`|\\Delta| \\le \\gamma_{n+1}|\\hat L||\\hat L|^\\top` (Higham, *Accuracy and
+    Stability of Numerical Algorithms*, Theorem 10.3; :math:`\\gamma_{2n+4}` is
+    used), so :math:`\\lambda_{\\min}(C) \\ge -\\gamma\\|\\hat L\\|_F^2` and
+
+    .. math::
+
+        \\lambda_{\\max}(B) \\le \\mu + \\gamma\\|\\hat L\\|_F^2 + 2u\\max_i |C_{ii}|.
+
+    One symmetric eigenvalue problem without vectors and one Cholesky
+    factorization, where :func:`eig_bounds` needs the eigenvectors and their
+    residual. A batch whose factorization fails (a margin too small) is
+    bounded by :func:`eig_bounds` instead; a matrix with a non-finite entry
+    gets an infinite bound.
+    """
+    n = B.shape[-1]
+    shape = B.shape[:-2]
+    B = B.reshape(-1, n, n)
+    out = np.full(B.shape[0], np.inf)
+    ok = np.isfinite(B).all(axis=(-2, -1))
+    if not ok.any():
+        return out.reshape(shape)
+    Bf = B[ok]
+    size = np.max(np.sum(np.abs(Bf), axis=-1), axis=-1)
+    mu = np.linalg.eigvalsh(Bf)[:, -1]
+    mu = mu + 1e-12 * (size + np.abs(mu)) + TINY
+    C = -Bf
+    diag = np.einsum("nii->ni", C)
+    diag += mu[:, None]  # the diagonal view: C = fl(mu I - B)
+    try:
+        L = np.linalg.cholesky(C)
+    except np.linalg.LinAlgError:
+        _, zmax, zeps, _ = eig_bounds(Bf)
+        out[ok] = up(up(zmax + zeps) + 4.0 * _U * np.abs(zmax))
+        return out.reshape(shape)
+    fro2 = np.sum(L * L, axis=(-2, -1))
+    slack = SAFE * (_gamma(2 * n + 4) * SAFE * fro2 + 2.0 * _U * np.max(np.abs(np.einsum("nii->ni", C)), axis=-1))
+    out[ok] = up(up(mu + slack) + TINY)
+    return out.reshape(shape)
 
 
 def _sym_majorant_norm(E: np.ndarray) -> np.ndarray:
@@ -734,6 +806,48 @@ class _Eigen(_Quantity):
         err = np.einsum("nd,ndij->nij", w, B + _gamma(d + 3) * np.abs(P))
         return sgn * S, SAFE * SAFE * err + TINY
 
+    def _sharpen(self, bound: np.ndarray, at: tuple[np.ndarray, np.ndarray], lam: np.ndarray, X: np.ndarray,
+                 eps: np.ndarray, fn: np.ndarray, E: np.ndarray, above: Callable[[np.ndarray], np.ndarray]) -> None:
+        """Lower Weyl's vertex bounds ``bound`` ``(N, V)`` by Gershgorin's and the comparison bound where that can
+        lower a box's bound (in place).
+
+        ``at``: the vertices above the threshold; ``lam``, ``X``, ``eps``, ``fn``: :func:`eig_bounds` of the vertex
+        matrices, ``E`` ``(N, n, n)`` the boxes' majorants. First at each box's vertex of largest float extreme
+        eigenvalue among those; then at its other vertices whose bound is still above both the threshold and
+        that vertex's bound, each bound where the one before leaves it there (the other vertices cannot hold
+        the box's largest bound, so the box's bound is the same as with every bound at every vertex).
+        """
+        N, V = bound.shape
+        cand = np.zeros((N, V), dtype=bool)
+        cand[at] = True
+        boxes = np.nonzero(cand.any(axis=1))[0]
+        if not boxes.size:
+            return
+        t = -1 if self.largest else 0
+        ext = (1.0 if self.largest else -1.0) * lam[..., t]
+        top = np.argmax(np.where(cand, ext, -np.inf), axis=1)[boxes]
+
+        def sharpen(where: tuple[np.ndarray, np.ndarray], floor: np.ndarray | None) -> None:
+            Eh, lam_s = _rotated_majorant(lam[where], X[where], eps[where], fn[where], E[where[0]], self.largest)
+            bound[where] = np.minimum(bound[where], _gershgorin_upper(Eh, lam_s, self.largest))
+            if not self.comparison:
+                return
+            keep = above(bound[where])
+            if floor is not None:
+                keep &= bound[where] > floor
+            if keep.any():
+                sub = (where[0][keep], where[1][keep])
+                bound[sub] = np.minimum(bound[sub], _comparison_upper(Eh[keep], lam_s[keep]))
+
+        sharpen((boxes, top), None)
+        floor = np.full(N, np.inf)
+        floor[boxes] = bound[boxes, top]
+        cand[boxes, top] = False
+        cand &= bound > floor[:, None]
+        rest = np.nonzero(cand)
+        if rest[0].size:
+            sharpen(rest, floor[rest[0]])
+
     def upper(self, centre, radius, threshold=math.inf, values=None):
         N, n = centre.shape[0], self.n
         A = self.model.affine(centre, radius)
@@ -753,16 +867,10 @@ class _Eigen(_Quantity):
             ext = up(lmax + eps) if self.largest else up(eps - lmin)
             # both bound the perturbed extreme eigenvalue at a vertex, which is largest at a vertex: the box
             # bound is the largest over the vertices of the smaller of the two. Weyl's at every vertex; the
-            # Gershgorin and comparison bounds only where it is above the threshold (everywhere if none)
+            # Gershgorin bound only where it is above the threshold (everywhere if none)
             bound = up(ext + _sym_majorant_norm(E)[:, None])
-            hard = bound > threshold
-            if not math.isfinite(threshold) or hard.all():
-                bound = np.minimum(bound, extreme_eig_perturbed(lam, X, eps, fn, E[:, None], self.largest,
-                                                                self.comparison))
-            elif hard.any():
-                at = np.nonzero(hard)
-                bound[at] = np.minimum(bound[at], extreme_eig_perturbed(lam[at], X[at], eps[at], fn[at], E[at[0]],
-                                                                        self.largest, self.comparison))
+            above = (lambda b: b > threshold) if math.isfinite(threshold) else (lambda b: np.ones(b.shape, bool))
+            self._sharpen(bound, np.nonzero(above(bound)), lam, X, eps, fn, E, above)
             ub = np.max(bound, axis=1)
         else:
             lmin, lmax, eps, X, lam, fn = eig_bounds(Mc, full=True)

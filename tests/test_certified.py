@@ -32,6 +32,7 @@ from feasibility.certified import (
     eig_bounds,
     extreme_eig_perturbed,
     format_certified,
+    lambda_max_upper,
 )
 from feasibility.errors import InputError
 from feasibility.paper.boxes import box_for
@@ -183,6 +184,45 @@ def test_perturbed_bound_is_sharp_for_perturbation_away_from_extreme_eigenvector
     _, _, eps, X, lam, fn = eig_bounds(A, full=True)
     lower = -extreme_eig_perturbed(lam, X, eps, fn, E, largest=False)[0]
     assert 1e-4 - 1e-9 <= lower <= 1e-4 + 1e-12
+
+
+def test_lambda_max_upper_bounds_mpmath_eigenvalues_closely() -> None:
+    # Seeded symmetric matrices of sizes 1e-6 to 1e3, two of them with a double largest eigenvalue and one
+    # with a cluster 1e-13 apart: each bound is at least the largest eigenvalue (mpmath, 200 bits) and
+    # within 1e-10 of the matrix's size above it.
+    rng = np.random.default_rng(31)
+    n = 7
+    A = rng.normal(size=(30, n, n))
+    A = A + np.swapaxes(A, 1, 2)
+    A *= 10.0 ** rng.uniform(-6, 3, (30, 1, 1))
+    Q, _ = np.linalg.qr(rng.normal(size=(3, n, n)))
+    for k, top in enumerate(([2.0, 2.0], [5.0, 5.0], [1.0, 1.0 - 1e-13])):
+        d = np.concatenate([top, rng.uniform(-3, 0.5, n - 2)])
+        A[k] = (Q[k] * d) @ Q[k].T
+        A[k] = 0.5 * (A[k] + A[k].T)
+    bound = lambda_max_upper(A)
+    for k in range(A.shape[0]):
+        ev = mpmath.eigsy(mpmath.matrix(A[k].tolist()), eigvals_only=True)
+        top = max(ev[i] for i in range(n))
+        size = float(np.max(np.sum(np.abs(A[k]), axis=1)))
+        assert mpmath.mpf(float(bound[k])) >= top
+        assert bound[k] - float(top) <= 1e-10 * size
+
+
+def test_lambda_max_upper_falls_back_when_the_factorization_fails(monkeypatch) -> None:
+    # Float eigenvalues 1% low make mu I - B indefinite, so the Cholesky check fails and the batch
+    # goes to eig_bounds: the bounds still hold (against numpy's eigenvalues, error ~1e-15 here).
+    # A non-finite matrix gets an infinite bound without reaching the eigensolvers.
+    rng = np.random.default_rng(32)
+    A = rng.normal(size=(6, 5, 5))
+    A = A + np.swapaxes(A, 1, 2) + 10.0 * np.eye(5)
+    A[5, 0, 1] = A[5, 1, 0] = np.inf
+    exact = np.linalg.eigvalsh(A[:5])[:, -1]
+    low = np.linalg.eigvalsh
+    monkeypatch.setattr(np.linalg, "eigvalsh", lambda B: low(B) * 0.99)
+    bound = lambda_max_upper(A)
+    assert np.all(bound[:5] >= exact) and np.all(bound[:5] <= exact + 1e-10)
+    assert bound[5] == np.inf
 
 
 def test_psd_part_is_a_loewner_bound_mpmath() -> None:
@@ -405,6 +445,34 @@ def test_eigen_box_bound_with_a_threshold_changes_only_boxes_set_aside(largest: 
     for i in range(16):
         vals = q.value(centre[i] + radius[i] * rng.uniform(-1, 1, (1000, q.d)))
         assert np.all(vals <= gated[i])
+
+
+@pytest.mark.parametrize("largest", [True, False])
+def test_eigen_box_bound_skips_only_vertices_that_cannot_set_it(largest: bool) -> None:
+    # The Gershgorin and comparison bounds are computed first at each box's vertex of largest float
+    # extreme eigenvalue, then only at vertices still above that vertex's bound. The box bound equals
+    # the largest over all vertices of the smaller of Weyl's and extreme_eig_perturbed's bound (every
+    # bound at every vertex), computed here from the same vertex matrices (UR5e, 12 seeded boxes).
+    dyn = load_dynamics("ur5e")
+    q = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(), lambda msg: None).eigen(largest).quantity
+    rng = np.random.default_rng(24)
+    centre = rng.uniform(-1.5, 1.5, (12, q.d))
+    radius = np.full((12, q.d), 0.2)
+    got, _ = q.upper(centre, radius)
+    calls = []
+    original = q._sharpen
+
+    def every_vertex(bound, at, lam, X, eps, fn, E, above):
+        calls.append(1)
+        N, V = bound.shape
+        full = extreme_eig_perturbed(lam, X, eps, fn, E[:, None], largest, True)
+        bound[...] = np.minimum(bound, full)
+
+    q._sharpen = every_vertex
+    want, _ = q.upper(centre, radius)
+    q._sharpen = original
+    assert calls
+    assert np.array_equal(got, want)
 
 
 def test_coriolis_bound_without_vertices_holds_for_dense_samples() -> None:
