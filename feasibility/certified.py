@@ -273,6 +273,13 @@ class CertifySettings:
         fourth-order remainder by the moments. The moments hold everywhere
         and dominate the remainder on wide boxes; the deeper expansion costs
         a larger contraction. Measured to pay on M and C, not on G.
+    perron_score
+        The bounds (of ``"M_max"``, ``"M_min"``, ``"C_max"``) whose split score
+        weights each entry's share of the remainder by the direction that sets
+        the box's bound: for M, the Perron vector of the comparison matrix at
+        the box's vertex of largest bound, taken to joint coordinates; for C,
+        the alternating-power vectors of the remainder's majorant tensor. The
+        others sum the shares over the entries.
     """
 
     batch: int = 256
@@ -287,6 +294,7 @@ class CertifySettings:
     sextic: bool = True
     processes: int = 1
     fourth_order: tuple[str, ...] = ("M_max", "M_min", "C_max")
+    perron_score: tuple[str, ...] = ("M_max", "M_min", "C_max")
 
 
 # --- rigorous eigenvalue bounds of float symmetric matrices -------------------------
@@ -848,6 +856,27 @@ class _Eigen(_Quantity):
         if rest[0].size:
             sharpen(rest, floor[rest[0]])
 
+    def _perron_score(self, A: AffineForm, radius: np.ndarray, bound: np.ndarray, lam: np.ndarray, X: np.ndarray,
+                      eps: np.ndarray, fn: np.ndarray, E: np.ndarray) -> np.ndarray:
+        """Split scores ``(N, d)``: each entry's remainder share weighted by the direction that sets the box's bound.
+
+        At each box's vertex of largest bound, the Perron vector :math:`z` of the comparison matrix
+        :math:`\\sigma\\hat\\Lambda + \\hat E` gives the eigen-directions its bound comes from; in joint
+        coordinates their weights are :math:`w = |X||z|`, and variable :math:`k` scores
+        :math:`\\sum_{ij} w_iw_j\\,\\mathrm{share}_{ij,k}` (a heuristic: any choice of split keeps the search sound).
+        """
+        N, n = bound.shape[0], self.n
+        v = np.argmax(np.where(np.isfinite(bound), bound, -np.inf), axis=1)
+        rows = np.arange(N)
+        Eh, lam_s = _rotated_majorant(lam[rows, v], X[rows, v], eps[rows, v], fn[rows, v], E, self.largest)
+        B = Eh + lam_s[..., None] * np.eye(n)
+        B = np.where(np.isfinite(B), B, 0.0)
+        z = np.abs(np.linalg.eigh(B)[1][:, :, -1])
+        w = np.einsum("nij,nj->ni", np.abs(X[rows, v]), z)
+        share = A.share.reshape(N, n, n, -1)
+        score = np.einsum("ni,nj,nijk->nk", w, w, share)
+        return score + 1e-9 * self._score(A, radius)
+
     def upper(self, centre, radius, threshold=math.inf, values=None):
         N, n = centre.shape[0], self.n
         A = self.model.affine(centre, radius)
@@ -872,6 +901,8 @@ class _Eigen(_Quantity):
             above = (lambda b: b > threshold) if math.isfinite(threshold) else (lambda b: np.ones(b.shape, bool))
             self._sharpen(bound, np.nonzero(above(bound)), lam, X, eps, fn, E, above)
             ub = np.max(bound, axis=1)
+            if self.name in self.settings.perron_score:
+                return np.where(np.isnan(ub), np.inf, ub), self._perron_score(A, radius, bound, lam, X, eps, fn, E)
         else:
             lmin, lmax, eps, X, lam, fn = eig_bounds(Mc, full=True)
             E = E + _spread(A, radius).reshape(N, n, n)
@@ -1109,6 +1140,12 @@ class _Coriolis(_Quantity):
             per_vertex, rem = self._sharpen(A, Tv, e, per_vertex, rem, threshold, values)
         ub = up(up(SAFE * (np.max(per_vertex, axis=1) + rem)))
         score = self._score(A, radius) if self.d else np.zeros((N, 0))
+        if self.d and self.name in self.settings.perron_score:
+            n = self.n
+            ef = np.where(np.isfinite(e), e, 0.0)
+            _, v, x, y = _hopm(ef)
+            share = A.share.reshape(N, n, n, n, -1)
+            score = np.einsum("nkijd,nk,ni,nj->nd", share, np.abs(v), np.abs(y), np.abs(x)) + 1e-9 * score
         return np.where(np.isnan(ub), np.inf, ub), score
 
     def _sharpen(self, A: AffineForm, Tv: np.ndarray, e: np.ndarray, per_vertex: np.ndarray, rem: np.ndarray,
@@ -1905,7 +1942,8 @@ def certify_bounds(
     s = settings or CertifySettings()
     if s.model not in ("second-order", "first-order"):
         raise InputError("model", s.model, "give 'second-order' or 'first-order'")
-    for field, allowed in (("loewner", ("M_max", "M_min")), ("fourth_order", ("M_max", "M_min", "C_max", "G_max"))):
+    for field, allowed in (("loewner", ("M_max", "M_min")), ("fourth_order", ("M_max", "M_min", "C_max", "G_max")),
+                           ("perron_score", ("M_max", "M_min", "C_max"))):
         chosen = getattr(s, field)
         if any(name not in allowed for name in chosen):
             listed = ", ".join(repr(a) for a in allowed[:-1]) + f" and {allowed[-1]!r}"

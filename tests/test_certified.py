@@ -475,6 +475,25 @@ def test_eigen_box_bound_skips_only_vertices_that_cannot_set_it(largest: bool) -
     assert np.array_equal(got, want)
 
 
+@pytest.mark.parametrize("name", ["M_max", "M_min", "C_max"])
+def test_perron_split_score_leaves_the_bound_unchanged(name: str) -> None:
+    # The split score weighted by the direction that sets the bound (the comparison matrix's Perron
+    # vector for M, the remainder's alternating-power vectors for C) only chooses where to split: the
+    # box bounds equal those with the plain score, and the scores are finite, non-negative and not all
+    # equal to the plain choice on these boxes (iiwa14, 64 seeded boxes of 0.15 rad).
+    dyn = load_dynamics("iiwa14")
+    builds = [_Builder(dyn, box_for(dyn.robot), None, CertifySettings(perron_score=ps), lambda msg: None)
+              for ps in ((), (name,))]
+    qs = [(b.coriolis() if name == "C_max" else b.eigen(name == "M_max")).quantity for b in builds]
+    rng = np.random.default_rng(25)
+    centre = rng.uniform(-1.5, 1.5, (64, qs[0].d))
+    radius = np.full((64, qs[0].d), 0.15)
+    (u0, s0), (u1, s1) = (q.upper(centre, radius) for q in qs)
+    assert np.array_equal(u0, u1)
+    assert s1.shape == s0.shape and np.all(np.isfinite(s1)) and np.all(s1 >= 0)
+    assert np.any(np.argmax(s1, axis=1) != np.argmax(s0, axis=1))
+
+
 def test_coriolis_bound_without_vertices_holds_for_dense_samples() -> None:
     # The first-order bound of C (no vertex enumeration: more joints than max_vertices_dim), taken in
     # chunks of boxes: no alternating-power value at 2000 seeded points of a box exceeds it.
@@ -612,7 +631,8 @@ def test_bounds_cli_rejects_bad_certified_flags(flag: str, value: str, capsys) -
                                     {"settings": CertifySettings(model="third-order")},
                                     {"settings": CertifySettings(loewner=("C_max",))},
                                     {"settings": CertifySettings(processes=0)},
-                                    {"settings": CertifySettings(fourth_order=("F_max",))}])
+                                    {"settings": CertifySettings(fourth_order=("F_max",))},
+                                    {"settings": CertifySettings(perron_score=("G_max",))}])
 def test_bad_settings_are_rejected(kwargs) -> None:
     with pytest.raises(InputError):
         certify_bounds(load_dynamics("r2"), **kwargs)
