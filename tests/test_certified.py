@@ -424,17 +424,21 @@ def test_fourth_order_at_the_centre_tightens_wide_boxes_of_fr3_mass_matrix() -> 
     assert np.all(ub_of[("M_max",)] < ub_of[()])
 
 
+def _ur5e_eigen_boxes(largest: bool, seed: int, count: int, width: float):
+    """UR5e's eigenvalue search, a seeded generator, and ``count`` seeded boxes of half-width ``width`` [rad]."""
+    dyn = load_dynamics("ur5e")
+    q = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(), lambda msg: None).eigen(largest).quantity
+    rng = np.random.default_rng(seed)
+    return q, rng, rng.uniform(-1.5, 1.5, (count, q.d)), np.full((count, q.d), width)
+
+
 @pytest.mark.parametrize("largest", [True, False])
 def test_eigen_box_bound_with_a_threshold_changes_only_boxes_set_aside(largest: bool) -> None:
     # With a threshold, the Gershgorin and comparison bounds run only at the vertices whose Weyl bound
     # is above it. A box whose full bound (no threshold) is above the threshold keeps exactly that bound;
     # one below keeps a bound below the threshold, never below the full one; and no value at 1000 seeded
     # points of a box exceeds its bound (UR5e, boxes of half-width 0.3 rad, the threshold the median).
-    dyn = load_dynamics("ur5e")
-    q = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(), lambda msg: None).eigen(largest).quantity
-    rng = np.random.default_rng(23)
-    centre = rng.uniform(-1.5, 1.5, (16, q.d))
-    radius = np.full((16, q.d), 0.3)
+    q, rng, centre, radius = _ur5e_eigen_boxes(largest, seed=23, count=16, width=0.3)
     full, _ = q.upper(centre, radius)
     threshold = float(np.median(full))
     gated, _ = q.upper(centre, radius, threshold, q.value(centre))
@@ -453,24 +457,16 @@ def test_eigen_box_bound_skips_only_vertices_that_cannot_set_it(largest: bool) -
     # extreme eigenvalue, then only at vertices still above that vertex's bound. The box bound equals
     # the largest over all vertices of the smaller of Weyl's and extreme_eig_perturbed's bound (every
     # bound at every vertex), computed here from the same vertex matrices (UR5e, 12 seeded boxes).
-    dyn = load_dynamics("ur5e")
-    q = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(), lambda msg: None).eigen(largest).quantity
-    rng = np.random.default_rng(24)
-    centre = rng.uniform(-1.5, 1.5, (12, q.d))
-    radius = np.full((12, q.d), 0.2)
+    q, _, centre, radius = _ur5e_eigen_boxes(largest, seed=24, count=12, width=0.2)
     got, _ = q.upper(centre, radius)
     calls = []
-    original = q._sharpen
 
     def every_vertex(bound, at, lam, X, eps, fn, E, above):
         calls.append(1)
-        N, V = bound.shape
-        full = extreme_eig_perturbed(lam, X, eps, fn, E[:, None], largest, True)
-        bound[...] = np.minimum(bound, full)
+        bound[...] = np.minimum(bound, extreme_eig_perturbed(lam, X, eps, fn, E[:, None], largest, True))
 
     q._sharpen = every_vertex
     want, _ = q.upper(centre, radius)
-    q._sharpen = original
     assert calls
     assert np.array_equal(got, want)
 
