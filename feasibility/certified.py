@@ -460,8 +460,9 @@ def lambda_max_upper(B: np.ndarray) -> np.ndarray:
     factorization of :math:`C` runs to completion, its factor satisfies
     :math:`\\hat L\\hat L^\\top = C + \\Delta` with
     :math:`|\\Delta| \\le \\gamma_{n+1}|\\hat L||\\hat L|^\\top` (Higham, *Accuracy and
-    Stability of Numerical Algorithms*, Theorem 10.3; :math:`\\gamma_{2n+4}` is
-    used), so :math:`\\lambda_{\\min}(C) \\ge -\\gamma\\|\\hat L\\|_F^2` and
+    Stability of Numerical Algorithms*, Theorem 10.3; its error analysis uses
+    only that every pivot is positive, which a completed run shows, and
+    :math:`\\gamma_{2n+4}` is used), so :math:`\\lambda_{\\min}(C) \\ge -\\gamma\\|\\hat L\\|_F^2` and
 
     .. math::
 
