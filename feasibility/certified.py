@@ -358,7 +358,7 @@ _SIGMAS = np.array([1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 1e-2, 3e-3, 1e-3, 1e-4])
 
 
 def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_norm: np.ndarray, E: np.ndarray,
-                          largest: bool, comparison: bool = True, threshold: float = math.inf) -> np.ndarray:
+                          largest: bool, comparison: bool = True) -> np.ndarray:
     """Rigorous bound of :math:`\\lambda_{\\max}(A + P)` (or :math:`-\\lambda_{\\min}`) for every :math:`|P| \\le E`.
 
     Parameters
@@ -372,9 +372,6 @@ def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_nor
         returned negated (False).
     comparison
         Also use the comparison-matrix bound (one more eigenvalue problem per matrix).
-    threshold
-        Use the comparison matrix only where Gershgorin's bound is above this
-        (everywhere when it is infinite).
 
     Notes
     -----
@@ -402,12 +399,7 @@ def extreme_eig_perturbed(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_nor
     best = _gershgorin_upper(Eh, lam_s, largest)
     if not comparison:
         return best
-    # the comparison matrix (where the discs are above the threshold)
-    hard = best > threshold if math.isfinite(threshold) else np.ones(best.shape, dtype=bool)
-    if hard.any():
-        at = np.nonzero(hard)
-        best[at] = np.minimum(best[at], _comparison_upper(Eh[at], lam_s[at]))
-    return best
+    return np.minimum(best, _comparison_upper(Eh, lam_s))
 
 
 def _rotated_majorant(lam: np.ndarray, X: np.ndarray, eps: np.ndarray, f_norm: np.ndarray, E: np.ndarray,
@@ -440,11 +432,15 @@ def _gershgorin_upper(Eh: np.ndarray, lam_s: np.ndarray, largest: bool) -> np.nd
     return up(up(np.min(np.maximum(disc_t, disc_o), axis=0)))
 
 
+def _comparison_matrix(Eh: np.ndarray, lam_s: np.ndarray) -> np.ndarray:
+    """The comparison matrix :math:`\\sigma\\hat\\Lambda + \\hat E` of :func:`extreme_eig_perturbed`."""
+    return Eh + lam_s[..., None] * np.eye(lam_s.shape[-1])
+
+
 def _comparison_upper(Eh: np.ndarray, lam_s: np.ndarray) -> np.ndarray:
     """The comparison-matrix bound of :func:`extreme_eig_perturbed`:
     :math:`x^\\top(\\hat\\Lambda + F')x \\le |x|^\\top(\\hat\\Lambda + \\hat E)|x|` for every unit :math:`x`."""
-    n = lam_s.shape[-1]
-    B = Eh + lam_s[..., None] * np.eye(n)
+    B = _comparison_matrix(Eh, lam_s)
     return up(lambda_max_upper(B) + 4.0 * _U * np.max(np.abs(np.einsum("...ii->...i", B)), axis=-1))
 
 
@@ -495,7 +491,7 @@ def lambda_max_upper(B: np.ndarray) -> np.ndarray:
         out[ok] = up(up(zmax + zeps) + 4.0 * _U * np.abs(zmax))
         return out.reshape(shape)
     fro2 = np.sum(L * L, axis=(-2, -1))
-    slack = SAFE * (_gamma(2 * n + 4) * SAFE * fro2 + 2.0 * _U * np.max(np.abs(np.einsum("nii->ni", C)), axis=-1))
+    slack = SAFE * (_gamma(2 * n + 4) * SAFE * fro2 + 2.0 * _U * np.max(np.abs(diag), axis=-1))
     out[ok] = up(up(mu + slack) + TINY)
     return out.reshape(shape)
 
@@ -870,7 +866,7 @@ class _Eigen(_Quantity):
         v = np.argmax(np.where(np.isfinite(bound), bound, -np.inf), axis=1)
         rows = np.arange(N)
         Eh, lam_s = _rotated_majorant(lam[rows, v], X[rows, v], eps[rows, v], fn[rows, v], E, self.largest)
-        B = Eh + lam_s[..., None] * np.eye(n)
+        B = _comparison_matrix(Eh, lam_s)
         B = np.where(np.isfinite(B), B, 0.0)
         z = np.abs(np.linalg.eigh(B)[1][:, :, -1])
         w = np.einsum("nij,nj->ni", np.abs(X[rows, v]), z)
@@ -883,6 +879,7 @@ class _Eigen(_Quantity):
         A = self.model.affine(centre, radius)
         Mc = A.c.reshape(N, n, n)
         E = A.e.reshape(N, n, n)
+        score = None
         if A.q is not None and self.use_vertices:
             shift, serr = self._loewner_shift(A, radius)
             Mc = Mc + shift
@@ -903,7 +900,7 @@ class _Eigen(_Quantity):
             self._sharpen(bound, np.nonzero(above(bound)), lam, X, eps, fn, E, above)
             ub = np.max(bound, axis=1)
             if self.name in self.settings.perron_score:
-                return np.where(np.isnan(ub), np.inf, ub), self._perron_score(A, radius, bound, lam, X, eps, fn, E)
+                score = self._perron_score(A, radius, bound, lam, X, eps, fn, E)
         else:
             lmin, lmax, eps, X, lam, fn = eig_bounds(Mc, full=True)
             E = E + _spread(A, radius).reshape(N, n, n)
@@ -912,7 +909,7 @@ class _Eigen(_Quantity):
             weyl = up(ext + _sym_majorant_norm(E))
             # both are rigorous (every float step rounded up): keep the smaller
             ub = np.minimum(weyl, extreme_eig_perturbed(lam, X, eps, fn, E, self.largest, self.comparison))
-        return np.where(np.isnan(ub), np.inf, ub), self._score(A, radius)
+        return np.where(np.isnan(ub), np.inf, ub), self._score(A, radius) if score is None else score
 
     def value(self, x):
         N, n = x.shape[0], self.n
