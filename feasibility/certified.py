@@ -986,10 +986,9 @@ def _unfold_norm_upper(T: np.ndarray, P: np.ndarray | None = None) -> np.ndarray
     n = T.shape[-1]
     if P is None:
         P = _unfolding_grams(T)
-    _, lmax, eps, _ = eig_bounds(P)
     fro2 = np.sum(T * T, axis=(-3, -2, -1))
     # each Gram entry is a sum of n^2 rounded products: error <= gamma |T||T| <= gamma ||T||_F^2
-    lam = lmax + eps + _gamma(n * n + 1) * SAFE * fro2[..., None]
+    lam = lambda_max_upper(P) + _gamma(n * n + 1) * SAFE * fro2[..., None]
     return SAFE * np.sqrt(np.maximum(np.min(lam, axis=-1), 0.0)) + TINY
 
 
@@ -1040,8 +1039,7 @@ def _sextic_norm_upper(T: np.ndarray) -> np.ndarray:
     F = SAFE * np.sum(C * C, axis=(1, 2, 3)) ** 1.5
     eps_h = _gamma(3 * n + 10) * SAFE * F
     err_k = eps_h * (2.0 * F + eps_h) + _gamma(len(trip) + 2) * SAFE * F * F
-    _, lmax, eps, _ = eig_bounds(K)
-    lam = SAFE * (np.maximum(lmax, 0.0) + eps + err_k)
+    lam = SAFE * (np.maximum(lambda_max_upper(K), 0.0) + err_k)
     out = SAFE * lam ** (1.0 / 6.0) * (1.0 + 4 * _U) + TINY
     return out.reshape(shape)
 
@@ -1284,12 +1282,11 @@ class _CoriolisSphere(_Coriolis):
         vv = self._velocity_vertices(vc, vr)
         K = np.einsum("nakij,nbk->nabij", Tq, vv)
         KtK = np.einsum("nabij,nabil->nabjl", K, K)
-        _, lmax, eps, _ = eig_bounds(KtK)
         fro2 = np.sum(K * K, axis=(-2, -1))
         # K and K^T K are sums of n rounded products: gamma terms in the Frobenius norm
         absK = np.einsum("nakij,nbk->nabij", np.abs(Tq), np.abs(vv))
         kerr = _gamma(n + 2) * SAFE * np.sqrt(np.sum(absK * absK, axis=(-2, -1)))
-        lam = lmax + eps + _gamma(n + 2) * SAFE * fro2
+        lam = lambda_max_upper(KtK) + _gamma(n + 2) * SAFE * fro2
         norms = SAFE * np.sqrt(np.maximum(lam, 0.0)) + kerr + TINY  # >= ||C(q_a, v_b)||_2
         vmag = np.maximum(np.abs(vc - vr), np.abs(vc + vr))
         vmig = np.where((vc - vr) * (vc + vr) <= 0, 0.0, np.minimum(np.abs(vc - vr), np.abs(vc + vr)))
