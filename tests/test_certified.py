@@ -517,6 +517,22 @@ def test_sextic_tensor_norm_bound_is_exact_for_rank_one_tensors() -> None:
         assert exact <= b <= exact * (1 + 1e-9), (n, b, exact)
 
 
+def test_unfolding_norm_bound_is_the_smallest_unfolding_norm_from_the_singular_values() -> None:
+    # Reference: numpy's singular values of the three unfoldings (an independent computation from the
+    # Gram matrices' eigenvalue bound). The bound lies at or above the smallest, within 1e-10 of it, for
+    # seeded tensors of 2 to 7 joints, a rank-one tensor and the zero tensor (bounded by about 1e-150).
+    rng = np.random.default_rng(9)
+    for n in (2, 3, 6, 7):
+        T = rng.normal(size=(16, n, n, n))
+        T[0] = np.einsum("k,i,j->kij", *rng.normal(size=(3, n)))
+        T[1] = 0.0
+        unfold = [T.reshape(16, n, n * n), T.transpose(0, 2, 1, 3).reshape(16, n, n * n),
+                  T.transpose(0, 3, 1, 2).reshape(16, n, n * n)]
+        ref = np.min([np.linalg.norm(u, ord=2, axis=(1, 2)) for u in unfold], axis=0)
+        b = _unfold_norm_upper(T)
+        assert np.all(b >= ref) and np.all(b <= ref * (1 + 1e-10) + 1e-140), np.max(b / np.maximum(ref, 1e-300))
+
+
 def test_remainder_tensor_norm_bound_is_near_the_norm_and_holds_for_signed_tensors() -> None:
     # For 20 seeded non-negative 7x7x7 tensors E (|normal| entries), the bound of the norm of every B
     # with |B| <= E lies between the alternating power method's value for E (a lower estimate of its
