@@ -45,6 +45,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from ._arrays import readonly_vector as _ro
+from ._signals import deferred_signals
 from .box import ConstraintBox
 from .dynamics import Dynamics
 from .errors import InputError
@@ -261,14 +262,16 @@ def _eig_bound(dyn: Dynamics, box: ConstraintBox, Q: np.ndarray, s: BoundSetting
     lbx = np.concatenate([box.theta_min, -1.01 * np.ones(n)])
     ubx = np.concatenate([box.theta_max, 1.01 * np.ones(n)])
     best_q, best_val, statuses = Q[np.argmax(lam) if largest else np.argmin(lam)], best_sampled, []
-    for idx in _starts(lam, s.n_starts, largest):
-        sol = solver(x0=np.concatenate([Q[idx], vecs[idx]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0)
-        statuses.append(solver.stats()["return_status"])
-        qs = np.clip(np.array(sol["x"]).ravel()[:n], box.theta_min, box.theta_max)
-        ev = np.linalg.eigvalsh(dyn.numeric("M", qs))
-        val = float(ev[-1] if largest else ev[0])
-        if (val > best_val) if largest else (val < best_val):
-            best_val, best_q = val, qs
+    with deferred_signals() as deliver:  # casadi would turn Ctrl-C into a failed solve and go on
+        for idx in _starts(lam, s.n_starts, largest):
+            sol = solver(x0=np.concatenate([Q[idx], vecs[idx]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+            deliver()
+            statuses.append(solver.stats()["return_status"])
+            qs = np.clip(np.array(sol["x"]).ravel()[:n], box.theta_min, box.theta_max)
+            ev = np.linalg.eigvalsh(dyn.numeric("M", qs))
+            val = float(ev[-1] if largest else ev[0])
+            if (val > best_val) if largest else (val < best_val):
+                best_val, best_q = val, qs
     return BoundResult(
         "M_max" if largest else "M_min", best_val, "sup" if largest else "inf", LOCAL_OPTIMUM, q=best_q,
         best_sampled=best_sampled, n_samples=len(Q), n_starts=len(statuses), statuses=tuple(statuses),
@@ -288,13 +291,15 @@ def _sup_norm(G: ca.Function, box: ConstraintBox, Q: np.ndarray, s: BoundSetting
     g = G(q)
     solver = _ipopt({"x": q, "f": -ca.dot(g, g)}, s.tol)
     best_q, best_val, statuses = Q[best_idx], best_sampled, []
-    for idx in _starts(norms, s.n_starts, True):
-        sol = solver(x0=Q[idx], lbx=box.theta_min, ubx=box.theta_max)
-        statuses.append(solver.stats()["return_status"])
-        qs = np.clip(np.array(sol["x"]).ravel(), box.theta_min, box.theta_max)
-        val = float(np.linalg.norm(np.array(G(qs)).reshape(-1)))
-        if val > best_val:
-            best_val, best_q = val, qs
+    with deferred_signals() as deliver:
+        for idx in _starts(norms, s.n_starts, True):
+            sol = solver(x0=Q[idx], lbx=box.theta_min, ubx=box.theta_max)
+            deliver()
+            statuses.append(solver.stats()["return_status"])
+            qs = np.clip(np.array(sol["x"]).ravel(), box.theta_min, box.theta_max)
+            val = float(np.linalg.norm(np.array(G(qs)).reshape(-1)))
+            if val > best_val:
+                best_val, best_q = val, qs
     return BoundResult(
         "G_max", best_val, "sup", LOCAL_OPTIMUM, q=best_q, best_sampled=best_sampled, n_samples=len(Q),
         n_starts=len(statuses), statuses=tuple(statuses), time_s=time.perf_counter() - start,
@@ -414,18 +419,20 @@ def _coriolis_bound(dyn: Dynamics, box: ConstraintBox, Q: np.ndarray, s: BoundSe
     ubx = np.concatenate([box.theta_max, big])
     best_q, best_v = Q[best_flat // n_dirs], V.reshape(-1, n)[best_flat]
     best_val, statuses = best_sampled, []
-    for idx in _starts(per_q, s.n_starts, True):
-        d = int(np.argmax(norms[idx]))
-        v0 = V[idx, d]
-        U, _, Vt = np.linalg.svd(Cs[idx, d])
-        sol = solver(x0=np.concatenate([Q[idx], v0, Vt[0], U[:, 0]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0)
-        statuses.append(solver.stats()["return_status"])
-        z = np.array(sol["x"]).ravel()
-        qs = np.clip(z[:n], box.theta_min, box.theta_max)
-        vs = z[n : 2 * n] / np.linalg.norm(z[n : 2 * n])
-        val = float(np.linalg.norm(dyn.numeric("C", qs, vs), 2))
-        if val > best_val:
-            best_val, best_q, best_v = val, qs, vs
+    with deferred_signals() as deliver:
+        for idx in _starts(per_q, s.n_starts, True):
+            d = int(np.argmax(norms[idx]))
+            v0 = V[idx, d]
+            U, _, Vt = np.linalg.svd(Cs[idx, d])
+            sol = solver(x0=np.concatenate([Q[idx], v0, Vt[0], U[:, 0]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+            deliver()
+            statuses.append(solver.stats()["return_status"])
+            z = np.array(sol["x"]).ravel()
+            qs = np.clip(z[:n], box.theta_min, box.theta_max)
+            vs = z[n : 2 * n] / np.linalg.norm(z[n : 2 * n])
+            val = float(np.linalg.norm(dyn.numeric("C", qs, vs), 2))
+            if val > best_val:
+                best_val, best_q, best_v = val, qs, vs
     return BoundResult(
         "C_max", best_val, "sup", LOCAL_OPTIMUM, q=best_q, v=best_v, best_sampled=best_sampled,
         n_samples=len(Q) * n_dirs, n_starts=len(statuses), statuses=tuple(statuses),

@@ -161,3 +161,78 @@ def test_sampling_is_seeded_and_inside_box() -> None:
     assert_allclose(A, B)
     assert np.all(A >= box.theta_min) and np.all(A <= box.theta_max)
     assert not np.allclose(A, sample_box(box, 256, seed=4))
+
+
+def _slow_nlp_solver():
+    """An IPOPT solver (the bounds' settings) on a 40-variable multimodal problem: milliseconds a solve."""
+    import casadi as ca
+
+    from feasibility.bounds import _ipopt
+
+    x = ca.SX.sym("x", 40)
+    return _ipopt({"x": x, "f": ca.sum1(ca.sin(x) ** 2 * ca.cos(3 * x)) + 1e-3 * ca.sumsqr(x - 1)}, 1e-12)
+
+
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_a_signal_during_the_ipopt_starts_stops_the_search(signame: str) -> None:
+    # casadi runs Python's signal handlers inside IPOPT's iterations and turns what they raise into a
+    # failed solve ("NonIpopt_Exception_Thrown"); the search would go on. Under deferred_signals, a signal
+    # sent from another thread 0.3 s into 5 s of seeded solves reaches the handler in place after the solve
+    # it interrupted: the loop stops within a second of it, and no solve ends in that failure.
+    import signal
+    import threading
+    import time
+
+    from feasibility._signals import deferred_signals
+
+    class Stop(BaseException):
+        pass
+
+    def handler(signum, frame):
+        raise Stop()
+
+    signum = getattr(signal, signame)
+    previous = signal.signal(signum, handler)
+    solver = _slow_nlp_solver()
+    statuses, sent = [], []
+    timer = threading.Timer(0.3, lambda: (sent.append(time.perf_counter()), signal.pthread_kill(
+        threading.main_thread().ident, signum)))
+    start = time.perf_counter()
+    try:
+        with pytest.raises(Stop):
+            timer.start()
+            with deferred_signals() as deliver:
+                for i in range(100_000):
+                    solver(x0=3.0 * np.random.default_rng(i).normal(size=40))
+                    deliver()
+                    statuses.append(solver.stats()["return_status"])
+                    if time.perf_counter() - start > 5.0:
+                        break
+        stopped = time.perf_counter()
+    finally:
+        timer.cancel()
+        signal.signal(signum, previous)
+    assert sent and stopped - sent[0] < 1.0, (sent, stopped)
+    assert "NonIpopt_Exception_Thrown" not in statuses
+    assert signal.getsignal(signum) is previous
+
+
+def test_deferred_signals_leaves_the_handlers_as_they_were() -> None:
+    # A block without a signal changes nothing: the handlers after it are the ones before, and an ignored
+    # signal stays ignored inside it.
+    import signal
+
+    from feasibility._signals import deferred_signals
+
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    old_term = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    try:
+        with deferred_signals() as deliver:
+            assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+            assert signal.getsignal(signal.SIGINT) is not before[signal.SIGINT]
+            deliver()
+        assert signal.getsignal(signal.SIGINT) is before[signal.SIGINT]
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGTERM, old_term)
+    assert {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} == before
