@@ -41,6 +41,16 @@ def deferred_signals(signums: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM))
     runs as it would have (``KeyboardInterrupt`` for Ctrl-C, exit 130 in a
     command). A solve under way when the signal comes finishes first. Outside
     the main thread, and for a signal that is ignored, nothing changes.
+
+    Parameters
+    ----------
+    signums
+        The signals held (default SIGINT and SIGTERM).
+
+    Yields
+    ------
+    Callable[[], None]
+        Delivers a signal that came, if one did; call it after each solve.
     """
     if threading.current_thread() is not threading.main_thread():
         yield lambda: None
