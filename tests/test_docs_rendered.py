@@ -195,9 +195,13 @@ def test_interrupt_exits_130() -> None:
     proc = subprocess.Popen([sys.executable, "-m", "feasibility.verify", "--robot", "r2", "--T", "1.7",
                              "--set", "sound", "--samples", "2000"], cwd=ROOT, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    # interrupt once the command runs (its first progress line), not while Python is still importing
-    first = proc.stderr.readline()
-    assert first.strip(), "no progress line"
+    # interrupt once the simulations run (their progress line), not while Python is still importing
+    seen = []
+    for line in proc.stderr:
+        seen.append(line)
+        if "simulating" in line:
+            break
+    assert seen and "simulating" in seen[-1], "".join(seen)[-2000:]
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
