@@ -232,15 +232,31 @@ def _batch(f: ca.Function, n_out_rows: int, *args: np.ndarray) -> np.ndarray:
     return out.reshape(n_out_rows, N, cols).transpose(1, 0, 2)
 
 
-def _ipopt(nlp: dict, tol: float) -> ca.Function:
-    opts = {
-        "ipopt.print_level": 0,
-        "print_time": False,
-        "ipopt.sb": "yes",
-        "ipopt.tol": tol,
-        "ipopt.max_iter": 300,
-    }
-    return ca.nlpsol("bound", "ipopt", nlp, opts)
+class _Ipopt:
+    """casadi's IPOPT solver, each solve with SIGINT and SIGTERM held until it ends.
+
+    casadi runs Python's signal handlers inside IPOPT's iterations and turns
+    what they raise into a failed solve, and the search would go on; held by
+    :func:`~feasibility._signals.deferred_signals`, a signal reaches its
+    handler when the solve under way ends.
+    """
+
+    def __init__(self, nlp: dict, tol: float) -> None:
+        opts = {
+            "ipopt.print_level": 0,
+            "print_time": False,
+            "ipopt.sb": "yes",
+            "ipopt.tol": tol,
+            "ipopt.max_iter": 300,
+        }
+        self._solver = ca.nlpsol("bound", "ipopt", nlp, opts)
+
+    def __call__(self, **kwargs: Any) -> dict:
+        with deferred_signals():
+            return self._solver(**kwargs)
+
+    def stats(self) -> dict:
+        return self._solver.stats()
 
 
 def _starts(values: np.ndarray, k: int, largest: bool) -> np.ndarray:
@@ -258,20 +274,18 @@ def _eig_bound(dyn: Dynamics, box: ConstraintBox, Q: np.ndarray, s: BoundSetting
     best_sampled = float(lam.max() if largest else lam.min())
     q, x = ca.SX.sym("q", n), ca.SX.sym("x", n)
     quad = ca.mtimes([x.T, dyn.M(q), x])
-    solver = _ipopt({"x": ca.vertcat(q, x), "f": -quad if largest else quad, "g": ca.dot(x, x) - 1}, s.tol)
+    solver = _Ipopt({"x": ca.vertcat(q, x), "f": -quad if largest else quad, "g": ca.dot(x, x) - 1}, s.tol)
     lbx = np.concatenate([box.theta_min, -1.01 * np.ones(n)])
     ubx = np.concatenate([box.theta_max, 1.01 * np.ones(n)])
     best_q, best_val, statuses = Q[np.argmax(lam) if largest else np.argmin(lam)], best_sampled, []
-    with deferred_signals() as deliver:  # casadi would turn Ctrl-C into a failed solve and go on
-        for idx in _starts(lam, s.n_starts, largest):
-            sol = solver(x0=np.concatenate([Q[idx], vecs[idx]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0)
-            deliver()
-            statuses.append(solver.stats()["return_status"])
-            qs = np.clip(np.array(sol["x"]).ravel()[:n], box.theta_min, box.theta_max)
-            ev = np.linalg.eigvalsh(dyn.numeric("M", qs))
-            val = float(ev[-1] if largest else ev[0])
-            if (val > best_val) if largest else (val < best_val):
-                best_val, best_q = val, qs
+    for idx in _starts(lam, s.n_starts, largest):
+        sol = solver(x0=np.concatenate([Q[idx], vecs[idx]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+        statuses.append(solver.stats()["return_status"])
+        qs = np.clip(np.array(sol["x"]).ravel()[:n], box.theta_min, box.theta_max)
+        ev = np.linalg.eigvalsh(dyn.numeric("M", qs))
+        val = float(ev[-1] if largest else ev[0])
+        if (val > best_val) if largest else (val < best_val):
+            best_val, best_q = val, qs
     return BoundResult(
         "M_max" if largest else "M_min", best_val, "sup" if largest else "inf", LOCAL_OPTIMUM, q=best_q,
         best_sampled=best_sampled, n_samples=len(Q), n_starts=len(statuses), statuses=tuple(statuses),
@@ -289,17 +303,15 @@ def _sup_norm(G: ca.Function, box: ConstraintBox, Q: np.ndarray, s: BoundSetting
     best_sampled = float(norms[best_idx])
     q = ca.SX.sym("q", n)
     g = G(q)
-    solver = _ipopt({"x": q, "f": -ca.dot(g, g)}, s.tol)
+    solver = _Ipopt({"x": q, "f": -ca.dot(g, g)}, s.tol)
     best_q, best_val, statuses = Q[best_idx], best_sampled, []
-    with deferred_signals() as deliver:
-        for idx in _starts(norms, s.n_starts, True):
-            sol = solver(x0=Q[idx], lbx=box.theta_min, ubx=box.theta_max)
-            deliver()
-            statuses.append(solver.stats()["return_status"])
-            qs = np.clip(np.array(sol["x"]).ravel(), box.theta_min, box.theta_max)
-            val = float(np.linalg.norm(np.array(G(qs)).reshape(-1)))
-            if val > best_val:
-                best_val, best_q = val, qs
+    for idx in _starts(norms, s.n_starts, True):
+        sol = solver(x0=Q[idx], lbx=box.theta_min, ubx=box.theta_max)
+        statuses.append(solver.stats()["return_status"])
+        qs = np.clip(np.array(sol["x"]).ravel(), box.theta_min, box.theta_max)
+        val = float(np.linalg.norm(np.array(G(qs)).reshape(-1)))
+        if val > best_val:
+            best_val, best_q = val, qs
     return BoundResult(
         "G_max", best_val, "sup", LOCAL_OPTIMUM, q=best_q, best_sampled=best_sampled, n_samples=len(Q),
         n_starts=len(statuses), statuses=tuple(statuses), time_s=time.perf_counter() - start,
@@ -413,26 +425,24 @@ def _coriolis_bound(dyn: Dynamics, box: ConstraintBox, Q: np.ndarray, s: BoundSe
     q, v, x, y = (ca.SX.sym(name, n) for name in "qvxy")
     obj = ca.mtimes([y.T, dyn.C(q, v), x])
     g = ca.vertcat(ca.dot(v, v) - 1, ca.dot(x, x) - 1, ca.dot(y, y) - 1)
-    solver = _ipopt({"x": ca.vertcat(q, v, x, y), "f": -obj, "g": g}, s.tol)
+    solver = _Ipopt({"x": ca.vertcat(q, v, x, y), "f": -obj, "g": g}, s.tol)
     big = 1.01 * np.ones(3 * n)
     lbx = np.concatenate([box.theta_min, -big])
     ubx = np.concatenate([box.theta_max, big])
     best_q, best_v = Q[best_flat // n_dirs], V.reshape(-1, n)[best_flat]
     best_val, statuses = best_sampled, []
-    with deferred_signals() as deliver:
-        for idx in _starts(per_q, s.n_starts, True):
-            d = int(np.argmax(norms[idx]))
-            v0 = V[idx, d]
-            U, _, Vt = np.linalg.svd(Cs[idx, d])
-            sol = solver(x0=np.concatenate([Q[idx], v0, Vt[0], U[:, 0]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0)
-            deliver()
-            statuses.append(solver.stats()["return_status"])
-            z = np.array(sol["x"]).ravel()
-            qs = np.clip(z[:n], box.theta_min, box.theta_max)
-            vs = z[n : 2 * n] / np.linalg.norm(z[n : 2 * n])
-            val = float(np.linalg.norm(dyn.numeric("C", qs, vs), 2))
-            if val > best_val:
-                best_val, best_q, best_v = val, qs, vs
+    for idx in _starts(per_q, s.n_starts, True):
+        d = int(np.argmax(norms[idx]))
+        v0 = V[idx, d]
+        U, _, Vt = np.linalg.svd(Cs[idx, d])
+        sol = solver(x0=np.concatenate([Q[idx], v0, Vt[0], U[:, 0]]), lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+        statuses.append(solver.stats()["return_status"])
+        z = np.array(sol["x"]).ravel()
+        qs = np.clip(z[:n], box.theta_min, box.theta_max)
+        vs = z[n : 2 * n] / np.linalg.norm(z[n : 2 * n])
+        val = float(np.linalg.norm(dyn.numeric("C", qs, vs), 2))
+        if val > best_val:
+            best_val, best_q, best_v = val, qs, vs
     return BoundResult(
         "C_max", best_val, "sup", LOCAL_OPTIMUM, q=best_q, v=best_v, best_sampled=best_sampled,
         n_samples=len(Q) * n_dirs, n_starts=len(statuses), statuses=tuple(statuses),

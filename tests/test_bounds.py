@@ -164,26 +164,25 @@ def test_sampling_is_seeded_and_inside_box() -> None:
 
 
 def _slow_nlp_solver():
-    """An IPOPT solver (the bounds' settings) on a 40-variable multimodal problem: milliseconds a solve."""
+    """The bounds' IPOPT solver on a 40-variable multimodal problem: milliseconds a solve."""
     import casadi as ca
 
-    from feasibility.bounds import _ipopt
+    from feasibility.bounds import _Ipopt
 
     x = ca.SX.sym("x", 40)
-    return _ipopt({"x": x, "f": ca.sum1(ca.sin(x) ** 2 * ca.cos(3 * x)) + 1e-3 * ca.sumsqr(x - 1)}, 1e-12)
+    return _Ipopt({"x": x, "f": ca.sum1(ca.sin(x) ** 2 * ca.cos(3 * x)) + 1e-3 * ca.sumsqr(x - 1)}, 1e-12)
 
 
 @pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
 def test_a_signal_during_the_ipopt_starts_stops_the_search(signame: str) -> None:
     # casadi runs Python's signal handlers inside IPOPT's iterations and turns what they raise into a
-    # failed solve ("NonIpopt_Exception_Thrown"); the search would go on. Under deferred_signals, a signal
-    # sent from another thread 0.3 s into 5 s of seeded solves reaches the handler in place after the solve
-    # it interrupted: the loop stops within a second of it, and no solve ends in that failure.
+    # failed solve ("NonIpopt_Exception_Thrown"); the search would go on. With the bounds' solver (each
+    # solve under deferred_signals), a signal sent from another thread 0.3 s into 5 s of seeded solves
+    # reaches the handler in place after the solve it interrupted: the loop stops within a second of it,
+    # and no solve ends in that failure.
     import signal
     import threading
     import time
-
-    from feasibility._signals import deferred_signals
 
     class Stop(BaseException):
         pass
@@ -201,13 +200,11 @@ def test_a_signal_during_the_ipopt_starts_stops_the_search(signame: str) -> None
     try:
         with pytest.raises(Stop):
             timer.start()
-            with deferred_signals() as deliver:
-                for i in range(100_000):
-                    solver(x0=3.0 * np.random.default_rng(i).normal(size=40))
-                    deliver()
-                    statuses.append(solver.stats()["return_status"])
-                    if time.perf_counter() - start > 5.0:
-                        break
+            for i in range(100_000):
+                solver(x0=3.0 * np.random.default_rng(i).normal(size=40))
+                statuses.append(solver.stats()["return_status"])
+                if time.perf_counter() - start > 5.0:
+                    break
         stopped = time.perf_counter()
     finally:
         timer.cancel()
