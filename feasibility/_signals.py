@@ -6,18 +6,26 @@ interrupt in that time would otherwise print an import traceback
 (:func:`quiet_until_main`). casadi runs Python's signal handlers inside
 IPOPT's iterations and turns what they raise into a failed solve, and the
 program goes on as if nothing had happened (:func:`deferred_signals`).
+casadi's Python layer also loses what a handler raises while it converts
+arguments (its typemaps call Python helpers and drop their exceptions), so
+the commands' handlers run outside it (:func:`outside_casadi`).
 Imports nothing heavy, so that it can run first.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
 import threading
-from typing import Callable, Iterator
+from types import FrameType
+from typing import Any, Callable, Iterator
 
-__all__ = ["quiet_until_main", "deferred_signals"]
+__all__ = ["quiet_until_main", "deferred_signals", "outside_casadi"]
+
+#: Delay before a signal that came inside casadi's Python layer is sent again [s].
+RETRY_S = 0.005
 
 
 def _leave(signum: int, frame: object) -> None:
@@ -79,3 +87,47 @@ def deferred_signals(signums: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM))
         deliver()
     finally:
         restore()
+
+
+def _inside_casadi(frame: FrameType | None) -> bool:
+    """Whether ``frame`` or one of its callers is casadi's own Python code."""
+    casadi = sys.modules.get("casadi")
+    where = getattr(casadi, "__file__", None)
+    if where is None:
+        return False
+    root = os.path.dirname(where) + os.sep
+    while frame is not None:
+        if frame.f_code.co_filename.startswith(root):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def outside_casadi(handler: Callable[[int, Any], Any]) -> Callable[[int, Any], Any]:
+    """A signal handler that runs ``handler`` only once casadi's Python layer has returned.
+
+    casadi converts the arguments of its functions and operators with Python
+    helpers called from C++, and drops what they raise: a ``KeyboardInterrupt``
+    raised there is lost, and the program goes on (measured: 12 of 40
+    interrupts during symbolic arithmetic with numpy operands). Where the
+    signal finds casadi's code on the stack, the returned handler does
+    nothing but send the signal again :data:`RETRY_S` later, until it finds
+    the program outside casadi; there ``handler`` runs. A long casadi call
+    (an IPOPT solve, an evaluation) thus ends before the signal acts on it.
+
+    Parameters
+    ----------
+    handler
+        The handler to run, as for :func:`signal.signal`.
+    """
+
+    def run(signum: int, frame: Any) -> Any:
+        if _inside_casadi(frame):
+            retry = threading.Timer(RETRY_S, os.kill, (os.getpid(), signum))
+            retry.daemon = True
+            retry.start()
+            return None
+        return handler(signum, frame)
+
+    run.__wrapped__ = handler  # type: ignore[attr-defined]
+    return run

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from . import _json
+from ._signals import outside_casadi
 from .box import ConstraintBox, Shown, box_fields, read_box_table, toml_text
 from .errors import BoxError, FeasibilityError, InputError
 from .paper.boxes import box_for
@@ -291,8 +292,9 @@ def run_cli(main: Callable[[Sequence[str] | None], int], argv: Sequence[str] | N
     previous = None
     if threading.current_thread() is threading.main_thread():
         # SIGTERM unwinds like Ctrl-C, so that partial outputs are removed on the way out
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        # outside_casadi: what a handler raises inside casadi's Python layer is lost there
+        previous = signal.signal(signal.SIGTERM, outside_casadi(_on_sigterm))
+        signal.signal(signal.SIGINT, outside_casadi(signal.default_int_handler))
     try:
         return main(argv)
     except FeasibilityError as exc:

@@ -383,6 +383,8 @@ def run_build(
                     if now >= next_report:
                         emit(f"[feasibility] building {label}: {now - start:.0f} s elapsed, {done}/{total} steps done")
                         next_report = now + progress_s
+            if received:  # came while the last command finished
+                raise BuildStopped(received[0])
     except BaseException as exc:
         for proc, _, _ in running:
             _stop_group(proc)

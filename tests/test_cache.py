@@ -16,6 +16,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -366,6 +367,20 @@ def test_run_build_reports_failure_and_progress(tmp_path: Path) -> None:
     lines: list[str] = []
     native.run_build([[["sleep", "0.5"]]], label="a pause", progress_s=0.1, report=lines.append)
     assert len(lines) >= 2 and all("s elapsed" in line for line in lines)
+
+
+def test_run_build_raises_a_signal_that_came_while_its_last_command_finished() -> None:
+    # the command signals the build and exits at once: the build sees it done in the same pass that
+    # the signal came in, with nothing left to run, and must still stop (BuildStopped), not return
+    if threading.current_thread() is not threading.main_thread():
+        pytest.skip("signal handlers are installed from the main thread only")
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        for _ in range(5):
+            with pytest.raises(native.BuildStopped):
+                native.run_build([[["sh", "-c", f"kill -INT {os.getpid()}"]]], label="a signal")
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 _FAKE_CXX = """#!/bin/sh
