@@ -643,22 +643,21 @@ def _vertex_offsets(A: AffineForm, radius: np.ndarray, signs: np.ndarray) -> tup
     (a sum of rounded products, Higham's :math:`\\gamma`).
     """
     d = radius.shape[1]
-    Gr = A.g * radius[:, None, :]
-    off = np.einsum("nmd,vd->nvm", Gr, signs)
-    mag = np.sum(np.abs(Gr), axis=-1)
-    terms = d
+    # the terms (g_i r_i, h_ij r_i r_j, h3_ijk r_i r_j r_k) side by side against their sign products,
+    # one matrix product per box (any order of its sums is within gamma of the term count)
+    parts = [A.g * radius[:, None, :]]
+    signed = [signs]
     if A.h is not None and d >= 2:
         iu, ju = np.triu_indices(d, 1)
-        Hr = A.h[:, :, iu, ju] * (radius[:, iu] * radius[:, ju])[:, None, :]
-        off = off + np.einsum("nmp,vp->nvm", Hr, signs[:, iu] * signs[:, ju])
-        mag = mag + np.sum(np.abs(Hr), axis=-1)
-        terms += iu.size
+        parts.append(A.h[:, :, iu, ju] * (radius[:, iu] * radius[:, ju])[:, None, :])
+        signed.append(signs[:, iu] * signs[:, ju])
     if A.h3 is not None and A.h3.shape[-1]:
-        H3r = A.h3 * triple_products(radius)[:, None, :]
-        off = off + np.einsum("nmp,vp->nvm", H3r, triple_products(signs))
-        mag = mag + np.sum(np.abs(H3r), axis=-1)
-        terms += A.h3.shape[-1]
-    return off, SAFE * _gamma(2 * terms + 6) * mag + TINY
+        parts.append(A.h3 * triple_products(radius)[:, None, :])
+        signed.append(triple_products(signs))
+    X = np.concatenate(parts, axis=-1) if len(parts) > 1 else parts[0]  # (N, m, terms)
+    off = np.matmul(np.concatenate(signed, axis=1), X.transpose(0, 2, 1))  # (N, V, m)
+    mag = np.sum(np.abs(X), axis=-1)
+    return off, SAFE * _gamma(2 * X.shape[-1] + 6) * mag + TINY
 
 
 def _spread(A: AffineForm, radius: np.ndarray) -> np.ndarray:

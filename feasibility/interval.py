@@ -1364,6 +1364,7 @@ class TrigPolynomial:
         self._mag_cache: dict[int, dict[tuple[int, ...], np.ndarray]] = {}
         self._rad_cache: dict[int, dict[tuple[int, ...], np.ndarray]] = {}
         self._fourier_cache: dict[int, dict[tuple[int, ...], np.ndarray]] = {}
+        self._weights_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         # float operations along one contraction path: a sum of at most all the
         # terms (whatever the summation order), d products per term, basis errors
         self._L = int(np.prod([len(k) for k in self.kvec])) + 6 * d + 8
@@ -1393,6 +1394,26 @@ class TrigPolynomial:
             fourier = self._moments(self._fourier_magnitudes(), order)
             self._fourier_cache[order] = {beta: np.minimum(fourier[beta], real[beta]) for beta in fourier}
         return self._fourier_cache[order]
+
+    def _remainder_weights(self, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """The multi-indices ``(P, d)`` of :meth:`_fourier_moments_to` of exactly ``order``, and ``(P, m, d)`` weights.
+
+        The remainder of a Taylor model attributes :math:`K_\\beta r^\\beta/\\beta!` to
+        each variable :math:`i` of :math:`\\beta` with the share :math:`\\beta_i/|\\beta|`;
+        the weights are :math:`K_\\beta\\,\\beta_i/(|\\beta|\\,\\beta!)`, so that the
+        remainder's parts over boxes are one product with the :math:`r^\\beta`.
+        """
+        if order not in self._weights_cache:
+            moments = self._fourier_moments_to(order)
+            betas = [beta for beta in moments if sum(beta) == order]
+            Z = np.zeros((len(betas), self.m, self.d))
+            for p, beta in enumerate(betas):
+                coef = 1.0 / math.prod(math.factorial(b) for b in beta)
+                for i in range(self.d):
+                    if beta[i]:
+                        Z[p, :, i] = coef * moments[beta] * (beta[i] / order)
+            self._weights_cache[order] = (np.array(betas, dtype=float).reshape(len(betas), self.d), Z)
+        return self._weights_cache[order]
 
     def _fourier_magnitudes(self) -> np.ndarray:
         """Upper bounds of :math:`|c_k|`, laid out like :attr:`mid` (slot ``2j-1`` of an axis: :math:`+j`, ``2j``: :math:`-j`).
@@ -1708,11 +1729,13 @@ class TrigPolynomial:
         # terms of order 3 and up: the remainder from the moments; or, with third, orders 3 to
         # centre_order bounded at the centre (float value, coefficient radii and rounding) and the
         # next order's remainder from the moments
-        r3 = np.zeros((N, m, d))
-        remainder = self._fourier_moments_to(top + 1)
-        parts = [(beta, Kb, None) for beta, Kb in remainder.items() if sum(beta) == top + 1]
+        # the moments of order top + 1 at once (r3_mom[n, :, i] = sum over beta of prod_r * Z[beta, :, i])
+        betas, Z = self._remainder_weights(top + 1)
+        prod_all = np.prod(radius[:, None, :] ** betas[None, :, :], axis=2)  # (N, P)
+        r3 = (prod_all @ Z.reshape(len(betas), -1)).reshape(N, m, d)
+        parts = []
         if third:
-            parts += [
+            parts = [
                 (beta, np.abs(T[beta]) + (rad[beta] + g_err * mag[beta])[None, :], beta)
                 for beta in T if sum(beta) >= 3
             ]
@@ -1722,6 +1745,7 @@ class TrigPolynomial:
         tri = {t: p for p, t in enumerate(zip(*triples(d)))} if mixed and economize else {}
         h3 = np.zeros((N, m, len(tri))) if tri else None
         moved = np.zeros((N, m))  # magnitudes moved into c, g, h (for their rounding)
+        terms, weights = [], []
         for beta, Kb, at_centre in parts:
             order = sum(beta)
             coef = 1.0 / math.prod(math.factorial(b) for b in beta)  # multinomial / order!
@@ -1745,16 +1769,16 @@ class TrigPolynomial:
                     moved += np.abs(part) * np.prod(radius[:, list(odd)], axis=1)[:, None]
                     Kb = np.abs(T[beta]) * (left / np.maximum(prod_r, 1e-300))[:, None] \
                         + (rad[beta] + g_err * mag[beta])[None, :]
-            term = coef * np.atleast_2d(Kb) * prod_r[:, None]
-            # attribute to the variables in beta, by their order
-            for i in range(d):
-                if beta[i]:
-                    r3[:, :, i] += term * (beta[i] / order)
+            terms.append(np.broadcast_to(coef * np.atleast_2d(Kb) * prod_r[:, None], (N, m)))
+            # attributed to the variables in beta, by their order
+            weights.append(np.array(beta) / order)
+        if terms:
+            r3 += (np.stack(terms).reshape(len(terms), -1).T @ np.array(weights)).reshape(N, m, d)
         share += r3
         c = c + c_add
         g = g + g_add
         # the float sums of the moved parts: gamma_4 of each magnitude, over the box
-        e = e + _gamma_f(4 + len(parts)) * moved
+        e = e + _gamma_f(4 + len(parts) + len(betas)) * moved
         rounding = _U * (np.abs(c) + np.abs(f0)) + _gamma_f(d + 3) * diag.sum(axis=2)
         e = e + np.sum(counted + r3, axis=2) + rounding
         h = None
