@@ -655,7 +655,8 @@ def _vertex_offsets(A: AffineForm, radius: np.ndarray, signs: np.ndarray) -> tup
         parts.append(A.h3 * triple_products(radius)[:, None, :])
         signed.append(triple_products(signs))
     X = np.concatenate(parts, axis=-1) if len(parts) > 1 else parts[0]  # (N, m, terms)
-    off = np.matmul(np.concatenate(signed, axis=1), X.transpose(0, 2, 1))  # (N, V, m)
+    # (N, V, m) with the vertex index fastest in memory (the layout the tensor norms' einsums run fastest on)
+    off = np.matmul(X, np.concatenate(signed, axis=1).T).transpose(0, 2, 1)
     mag = np.sum(np.abs(X), axis=-1)
     return off, SAFE * _gamma(2 * X.shape[-1] + 6) * mag + TINY
 
