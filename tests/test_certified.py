@@ -24,6 +24,7 @@ from feasibility.certified import (
     CertifySettings,
     _Builder,
     _hopm,
+    _vertex_offsets,
     _psd_part,
     _sextic_norm_upper,
     _tensor_majorant_norm,
@@ -248,6 +249,47 @@ def test_psd_part_is_a_loewner_bound_mpmath() -> None:
     # the positive part is not the trivial bound: for t = 1 the negative eigenvalues are dropped
     lam = np.linalg.eigvalsh(S[5])
     np.testing.assert_allclose(np.linalg.eigvalsh(P[5]), np.sort(np.maximum(lam, 0.0)), atol=1e-12)
+
+
+def test_vertex_values_of_the_model_match_exact_rational_sums_within_their_rounding_bound() -> None:
+    # The model's variation at a vertex s of the box, sum g_i s_i r_i + sum_{i<j} h_ij s_i s_j r_i r_j
+    # + sum_{i<j<k} h3_ijk s_i s_j s_k r_i r_j r_k (AffineForm's definition), summed exactly in rationals
+    # from the float coefficients, lies within the returned rounding bound of the float values, at
+    # every vertex of every box; the bound is not vacuous (below 1e-12 of the terms' magnitudes).
+    from fractions import Fraction
+    from itertools import combinations
+
+    from feasibility.interval import AffineForm, triples
+
+    rng = np.random.default_rng(5)
+    N, m, d = 3, 4, 4
+    h = rng.normal(size=(N, m, d, d))
+    h = h + np.swapaxes(h, 2, 3)
+    h[:, :, np.arange(d), np.arange(d)] = 0.0
+    trip = list(zip(*triples(d)))
+    A = AffineForm(rng.normal(size=(N, m)), rng.normal(size=(N, m, d)) * 10.0 ** rng.integers(-6, 3, size=(N, m, d)),
+                   np.zeros((N, m)), np.zeros((N, m, d)), h, None, rng.normal(size=(N, m, len(trip))))
+    radius = rng.uniform(0.05, 1.5, size=(N, d))
+    signs = np.array([[1.0 if (v >> i) & 1 else -1.0 for i in range(d)] for v in range(2 ** d)])
+    off, err = _vertex_offsets(A, radius, signs)
+    assert off.shape == (N, 2 ** d, m) and err.shape == (N, m)
+    for n in range(N):
+        r = [Fraction(float(x)) for x in radius[n]]
+        for v, sv in enumerate(signs):
+            s = [Fraction(int(x)) for x in sv]
+            for k in range(m):
+                exact = sum(Fraction(float(A.g[n, k, i])) * s[i] * r[i] for i in range(d))
+                exact += sum(Fraction(float(A.h[n, k, i, j])) * s[i] * s[j] * r[i] * r[j]
+                             for i, j in combinations(range(d), 2))
+                exact += sum(Fraction(float(A.h3[n, k, p])) * s[i] * s[j] * s[l] * r[i] * r[j] * r[l]
+                             for p, (i, j, l) in enumerate(trip))
+                assert abs(Fraction(float(off[n, v, k])) - exact) <= Fraction(float(err[n, k]))
+    iu, ju = np.triu_indices(d, 1)
+    ti, tj, tl = triples(d)
+    magnitude = (np.einsum("nmd,nd->nm", np.abs(A.g), radius)
+                 + np.einsum("nmp,np->nm", np.abs(A.h[:, :, iu, ju]), radius[:, iu] * radius[:, ju])
+                 + np.einsum("nmp,np->nm", np.abs(A.h3), radius[:, ti] * radius[:, tj] * radius[:, tl]))
+    assert np.all(err < 1e-12 * magnitude)
 
 
 def test_r2_box_lower_bound_of_lambda_min_against_closed_form() -> None:
