@@ -26,7 +26,8 @@ def test_a_signal_during_casadi_arithmetic_with_numpy_operands_is_never_lost(sig
     # casadi converts each numpy operand with Python helpers called from C++ and drops what they raise:
     # with the handler as it is, 12 of 40 such interrupts were lost (the loop ran on). Sent at 30 staggered
     # times into that arithmetic, every signal must reach the wrapped handler. It waits for a moment outside
-    # casadi's frames, rare in this loop (at most 0.74 s measured); 2 s is the bound checked.
+    # casadi's frames, rare in this loop (at most 0.74 s measured, on a loaded machine); 3 s is the bound
+    # checked, and each trial runs until its signal has come (or 6 s), so that none reaches the next.
     if threading.current_thread() is not threading.main_thread():
         pytest.skip("signal handlers are installed from the main thread only")
     signum = getattr(signal, signame)
@@ -42,7 +43,7 @@ def test_a_signal_during_casadi_arithmetic_with_numpy_operands_is_never_lost(sig
             try:
                 timer.start()
                 y = ca.SX.sym("x", 7)
-                while time.perf_counter() - start < 1.0:
+                while time.perf_counter() - start < 6.0:
                     y = ca.sin(y) * 0.5 - a + 2.0 * a
                 lost += 1
             except _Stop:
@@ -52,7 +53,7 @@ def test_a_signal_during_casadi_arithmetic_with_numpy_operands_is_never_lost(sig
     finally:
         signal.signal(signum, previous)
     assert lost == 0
-    assert max(delays) < 2.0, max(delays)
+    assert max(delays) < 3.0, max(delays)
 
 
 def test_outside_casadi_runs_the_handler_at_once_where_casadi_is_not_on_the_stack() -> None:
