@@ -1733,52 +1733,54 @@ class TrigPolynomial:
         betas, Z = self._remainder_weights(top + 1)
         prod_all = np.prod(radius[:, None, :] ** betas[None, :, :], axis=2)  # (N, P)
         r3 = (prod_all @ Z.reshape(len(betas), -1)).reshape(N, m, d)
-        parts = []
-        if third:
-            parts = [
-                (beta, np.abs(T[beta]) + (rad[beta] + g_err * mag[beta])[None, :], beta)
-                for beta in T if sum(beta) >= 3
-            ]
         c_add = np.zeros((N, m))
         g_add = np.zeros((N, m, d))
         h_add = np.zeros((N, m, d, d)) if mixed else None
-        tri = {t: p for p, t in enumerate(zip(*triples(d)))} if mixed and economize else {}
-        h3 = np.zeros((N, m, len(tri))) if tri else None
+        n_tri = len(triples(d)[0]) if mixed and economize else 0
+        h3 = np.zeros((N, m, n_tri)) if n_tri else None
         moved = np.zeros((N, m))  # magnitudes moved into c, g, h (for their rounding)
-        terms, weights = [], []
-        for beta, Kb, at_centre in parts:
-            order = sum(beta)
-            coef = 1.0 / math.prod(math.factorial(b) for b in beta)  # multinomial / order!
-            prod_r = np.prod(radius ** np.array(beta), axis=1)  # (N,)
-            if at_centre is not None and economize:
-                odd, main, left = _economized(beta, radius)
-                if len(odd) == 3 and odd in tri and order == 3:
-                    # a product of three distinct first powers: multi-affine, kept whole at the vertices
-                    h3[:, :, tri[odd]] += coef * T[beta]
-                    moved += np.abs(coef * T[beta]) * np.prod(radius[:, list(odd)], axis=1)[:, None]
-                    Kb = (rad[beta] + g_err * mag[beta])[None, :]
-                elif len(odd) == 0 or len(odd) == 1 or (len(odd) == 2 and mixed):
-                    part = coef * T[beta] * main[:, None]  # (N, m): the coefficient of prod_{odd} delta_i
-                    if not odd:
-                        c_add += part
-                    elif len(odd) == 1:
-                        g_add[:, :, odd[0]] += part
-                    else:
-                        h_add[:, :, odd[0], odd[1]] += part
-                        h_add[:, :, odd[1], odd[0]] += part
-                    moved += np.abs(part) * np.prod(radius[:, list(odd)], axis=1)[:, None]
-                    Kb = np.abs(T[beta]) * (left / np.maximum(prod_r, 1e-300))[:, None] \
-                        + (rad[beta] + g_err * mag[beta])[None, :]
-            terms.append(np.broadcast_to(coef * np.atleast_2d(Kb) * prod_r[:, None], (N, m)))
-            # attributed to the variables in beta, by their order
-            weights.append(np.array(beta) / order)
-        if terms:
-            r3 += (np.stack(terms).reshape(len(terms), -1).T @ np.array(weights)).reshape(N, m, d)
+        centre_betas = tuple(beta for beta in T if sum(beta) >= 3) if third else ()
+        if centre_betas:
+            plan = _centre_plan(centre_betas, mixed, economize)
+            Tc = np.stack([T[beta] for beta in centre_betas])  # (P, N, m)
+            err = np.stack([rad[beta] + g_err * mag[beta] for beta in centre_betas])  # (P, m)
+            absT = np.abs(Tc)
+            full = np.prod(radius[None, :, :] ** plan.exps[:, None, :], axis=2)  # (P, N): r^beta
+            main = plan.main_factor[:, None] * np.prod(radius[None, :, :] ** plan.main_exps[:, None, :], axis=2)
+            odd_r = np.prod(radius[None, :, :] ** plan.odd[:, None, :], axis=2)  # prod of r_i over odd powers
+            left = full * plan.left_factor[:, None]
+            # |T| enters the term of beta scaled: 1 (kept whole), left / r^beta (economized), 0 (h3)
+            scale = np.where(plan.kind[:, None] == _KEPT, 1.0, left / np.maximum(full, 1e-300))
+            scale[plan.kind == _TRIPLE] = 0.0
+            # each term coef (|T| scale + err) r^beta is attributed to the variables of beta by their order
+            P = len(centre_betas)
+            a = (plan.coef[:, None] * full * scale)[:, :, None] * absT  # (P, N, m)
+            r3 += (a.reshape(P, -1).T @ plan.weights).reshape(N, m, d)
+            r3 += ((plan.coef[:, None] * full).T @ (err[:, :, None] * plan.weights[:, None, :]).reshape(P, -1)
+                   ).reshape(N, m, d)
+            # the parts moved into c, g, h (economized) and h3 (products of three distinct first powers)
+            econ = plan.kind == _ECONOMIZED
+            if econ.any():
+                part = (plan.coef[econ, None] * main[econ])[:, :, None] * Tc[econ]  # (P_e, N, m)
+                moved += np.einsum("pn,pnm->nm", odd_r[econ], np.abs(part))
+                placed = (plan.place[econ].T @ part.reshape(part.shape[0], -1)).reshape(-1, N, m)  # (1 + d + pairs, N, m)
+                c_add += placed[0]
+                g_add += np.moveaxis(placed[1 : 1 + d], 0, -1)
+                if mixed:
+                    iu, ju = np.triu_indices(d, 1)
+                    pairs = np.moveaxis(placed[1 + d :], 0, -1)
+                    h_add[:, :, iu, ju] += pairs
+                    h_add[:, :, ju, iu] += pairs
+            triple = plan.kind == _TRIPLE
+            if triple.any():
+                part = plan.coef[triple, None, None] * Tc[triple]
+                h3[:, :, plan.triple_slot[triple]] += np.moveaxis(part, 0, -1)
+                moved += np.einsum("pn,pnm->nm", odd_r[triple], np.abs(part))
         share += r3
         c = c + c_add
         g = g + g_add
         # the float sums of the moved parts: gamma_4 of each magnitude, over the box
-        e = e + _gamma_f(4 + len(parts) + len(betas)) * moved
+        e = e + _gamma_f(4 + len(centre_betas) + len(betas)) * moved
         rounding = _U * (np.abs(c) + np.abs(f0)) + _gamma_f(d + 3) * diag.sum(axis=2)
         e = e + np.sum(counted + r3, axis=2) + rounding
         h = None
@@ -1798,6 +1800,68 @@ class TrigPolynomial:
             ``(N, d)`` values of the variables :attr:`dims`.
         """
         return self._contract(q, 0)[(0,) * self.d]
+
+
+_KEPT, _ECONOMIZED, _TRIPLE = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class _CentrePlan:
+    """How :meth:`TrigPolynomial.taylor_model` treats each term of order 3 and up bounded at the centre.
+
+    Per multi-index :math:`\\beta` (rows): ``kind`` (kept whole in ``e``,
+    economized into ``c``, ``g`` or ``h`` by :func:`_economized`, or a product
+    of three distinct first powers kept in ``h3``); the exponents of
+    :math:`r^\\beta`, of the kept part's factor (``main_exps``, with
+    ``main_factor``) and of the odd powers; ``left_factor`` (what is left, over
+    :math:`r^\\beta`); ``coef`` :math:`1/\\beta!`; ``weights`` :math:`\\beta_i/|\\beta|`;
+    ``place`` the one-hot column of ``c``, ``g_i`` or ``h_{ij}`` (``i < j``) it
+    moves into; ``triple_slot`` its place in ``h3``.
+    """
+
+    kind: np.ndarray
+    exps: np.ndarray
+    main_exps: np.ndarray
+    odd: np.ndarray
+    main_factor: np.ndarray
+    left_factor: np.ndarray
+    coef: np.ndarray
+    weights: np.ndarray
+    place: np.ndarray
+    triple_slot: np.ndarray
+
+
+@functools.lru_cache(maxsize=64)
+def _centre_plan(betas: tuple[tuple[int, ...], ...], mixed: bool, economize: bool) -> _CentrePlan:
+    """The :class:`_CentrePlan` of the multi-indices ``betas`` (the rules of :func:`_economized`)."""
+    P, d = len(betas), len(betas[0])
+    iu, ju = np.triu_indices(d, 1)
+    pair = {(int(i), int(j)): k for k, (i, j) in enumerate(zip(iu, ju))}
+    slot = {t: k for k, t in enumerate(zip(*(a.tolist() for a in triples(d))))} if mixed and economize else {}
+    kind = np.full(P, _KEPT)
+    main_exps = np.zeros((P, d))
+    main_factor, left_factor = np.zeros(P), np.ones(P)
+    place = np.zeros((P, 1 + d + iu.size))
+    triple_slot = np.full(P, -1)
+    for p, beta in enumerate(betas):
+        odd = tuple(i for i, b in enumerate(beta) if b % 2 == 1)
+        if not economize or max(beta) > 4:
+            continue
+        if len(odd) == 3 and odd in slot and sum(beta) == 3:
+            kind[p], triple_slot[p] = _TRIPLE, slot[odd]
+        elif len(odd) <= 1 or (len(odd) == 2 and mixed):
+            kind[p] = _ECONOMIZED
+            half = 0.5 if any(b and b % 2 == 0 for b in beta) else 1.0
+            kept = half * 0.75 ** sum(1 for b in beta if b == 3)
+            main_factor[p] = kept
+            left_factor[p] = (1.0 - kept) * (1.0 + 8.0 * _U)
+            main_exps[p] = [b - 1 if b % 2 else b for b in beta]
+            place[p, 0 if not odd else 1 + odd[0] if len(odd) == 1 else 1 + d + pair[odd]] = 1.0
+    exps = np.array(betas, dtype=float)
+    coef = np.array([1.0 / math.prod(math.factorial(b) for b in beta) for beta in betas])
+    weights = exps / exps.sum(axis=1, keepdims=True)
+    return _CentrePlan(kind, exps, main_exps, (exps % 2 == 1).astype(float), main_factor, left_factor, coef,
+                       weights, place, triple_slot)
 
 
 def _economized(beta: tuple[int, ...], radius: np.ndarray) -> tuple[tuple[int, ...], np.ndarray, np.ndarray]:
