@@ -1843,19 +1843,18 @@ def _centre_plan(betas: tuple[tuple[int, ...], ...], mixed: bool, economize: boo
     main_factor, left_factor = np.zeros(P), np.ones(P)
     place = np.zeros((P, 1 + d + iu.size))
     triple_slot = np.full(P, -1)
+    unit = np.ones((1, d))
     for p, beta in enumerate(betas):
-        odd = tuple(i for i, b in enumerate(beta) if b % 2 == 1)
-        if not economize or max(beta) > 4:
+        if not economize:
             continue
+        # at unit radii _economized gives the factors of r^beta (left) and of r^(beta - odd) (main)
+        odd, main, left = _economized(beta, unit)
         if len(odd) == 3 and odd in slot and sum(beta) == 3:
             kind[p], triple_slot[p] = _TRIPLE, slot[odd]
         elif len(odd) <= 1 or (len(odd) == 2 and mixed):
             kind[p] = _ECONOMIZED
-            half = 0.5 if any(b and b % 2 == 0 for b in beta) else 1.0
-            kept = half * 0.75 ** sum(1 for b in beta if b == 3)
-            main_factor[p] = kept
-            left_factor[p] = (1.0 - kept) * (1.0 + 8.0 * _U)
-            main_exps[p] = [b - 1 if b % 2 else b for b in beta]
+            main_factor[p], left_factor[p] = float(main[0]), float(left[0])
+            main_exps[p] = [b - 1 if i in odd else b for i, b in enumerate(beta)]
             place[p, 0 if not odd else 1 + odd[0] if len(odd) == 1 else 1 + d + pair[odd]] = 1.0
     exps = np.array(betas, dtype=float)
     coef = np.array([1.0 / math.prod(math.factorial(b) for b in beta) for beta in betas])
