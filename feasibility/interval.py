@@ -1405,14 +1405,11 @@ class TrigPolynomial:
         """
         if order not in self._weights_cache:
             moments = self._fourier_moments_to(order)
-            betas = [beta for beta in moments if sum(beta) == order]
-            Z = np.zeros((len(betas), self.m, self.d))
-            for p, beta in enumerate(betas):
-                coef = 1.0 / math.prod(math.factorial(b) for b in beta)
-                for i in range(self.d):
-                    if beta[i]:
-                        Z[p, :, i] = coef * moments[beta] * (beta[i] / order)
-            self._weights_cache[order] = (np.array(betas, dtype=float).reshape(len(betas), self.d), Z)
+            betas = tuple(beta for beta in moments if sum(beta) == order)
+            plan = _centre_plan(betas, False, False)  # every term kept whole: its coef and weights
+            K = np.stack([moments[beta] for beta in betas])  # (P, m)
+            Z = (plan.coef[:, None] * K)[:, :, None] * plan.weights[:, None, :]
+            self._weights_cache[order] = (plan.exps, Z)
         return self._weights_cache[order]
 
     def _fourier_magnitudes(self) -> np.ndarray:
