@@ -10,6 +10,8 @@ the pure second-order terms of M, on M̄ and M_; ``second-order-unfolding``:
 the same without the sextic form of C̄, on C̄ only; ``second-order-third``:
 the same with only the third-order terms bounded at the box centres, the
 fourth-order remainder from the coefficient moments, on M̄, M_ and C̄;
+``second-order-whole-box``: the same without the symmetries of the dynamics
+(:mod:`feasibility.symmetry`), the whole box searched;
 ``first-order``: the earlier method), each at every process count of ``--processes``, in this
 process, each with its own time budget (set-up included) and the target gap of
 :data:`feasibility.certified.TARGET_GAPS` (1% for Ḡ and M̄, 5% for C̄, a
@@ -46,6 +48,7 @@ METHODS = {
     "second-order-centred": CertifySettings(loewner=()),
     "second-order-unfolding": CertifySettings(sextic=False),
     "second-order-third": CertifySettings(fourth_order=()),
+    "second-order-whole-box": CertifySettings(symmetries=False),
     "first-order": CertifySettings(model="first-order", sextic=False),
 }
 #: Bounds on which a method differs from ``second-order`` (it is run only on those)

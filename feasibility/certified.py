@@ -74,6 +74,7 @@ from threadpoolctl import threadpool_limits
 
 from ._arrays import readonly_vector as _ro
 from .box import ConstraintBox
+from .symmetry import Symmetry, find_symmetry
 from .interval import (
     SAFE,
     TINY,
@@ -280,6 +281,18 @@ class CertifySettings:
         the box's vertex of largest bound, taken to joint coordinates; for C,
         the alternating-power vectors of the remainder's majorant tensor. The
         others sum the shares over the entries.
+    symmetries
+        Search only part of the box when the dynamics term on its exact
+        trigonometric form is symmetric under flips :math:`q_a \\to -q_a` of
+        joint angles that map the box onto itself (an arm with
+        mirror-symmetric links) or under half-turns :math:`q_a \\to q_a + \\pi`
+        (a joint whose axis meets the previous one at a right angle), the
+        departure from symmetry bounded and added to every bound
+        (:mod:`feasibility.symmetry`).
+    symmetry_share
+        Symmetries are used while their margins add up to at most this share
+        of the target gap (the relative gap times the magnitude of the best
+        value at the witnesses and the box centre).
     """
 
     batch: int = 256
@@ -295,6 +308,8 @@ class CertifySettings:
     processes: int = 1
     fourth_order: tuple[str, ...] = ("M_max", "M_min", "C_max")
     perron_score: tuple[str, ...] = ("M_max", "M_min", "C_max")
+    symmetries: bool = True
+    symmetry_share: float = 0.1
 
 
 # --- rigorous eigenvalue bounds of float symmetric matrices -------------------------
@@ -1364,6 +1379,54 @@ def _christoffel(tpM: TrigPolynomial, n: int) -> tuple[TrigPolynomial, np.ndarra
     index = {key: a for a, key in enumerate(keys)}
     slices = np.array([[[index[(i, min(j, k), max(j, k))] for j in range(n)] for i in range(n)] for k in range(n)])
     return tp, slices
+class _Folded(_Quantity):
+    """A quantity searched over the part of its box that its symmetries fold the box onto.
+
+    Every bound is the inner quantity's bound plus the symmetries' margin, so
+    it holds for the rest of the box too (:mod:`feasibility.symmetry`).
+    """
+
+    def __init__(self, inner: _Quantity, symmetry: Symmetry, share: float) -> None:
+        self.inner, self.symmetry, self.share = inner, symmetry, share
+        self.model, self.emb, self.settings, self.d = inner.model, inner.emb, inner.settings, inner.d
+        self.use_vertices, self.signs = inner.use_vertices, inner.signs
+        self.name, self.kind = inner.name, inner.kind
+        self.margin = float(up(np.float64(symmetry.margin)))
+
+    @property
+    def method(self) -> str:
+        return self.inner.method + f", {self.share:.3g} of the box searched by symmetries of the dynamics"
+
+    def configuration(self, x):
+        return self.inner.configuration(x)
+
+    def start(self, q, v):
+        return self.symmetry.fold(self.inner.start(q, v))
+
+    def upper(self, centre, radius, threshold=math.inf, values=None):
+        ub, score = self.inner.upper(centre, radius, threshold - self.margin, values)
+        return up(ub + self.margin), score
+
+    def value(self, x):
+        return self.inner.value(x)
+
+    def attained_lower(self, x):
+        return self.inner.attained_lower(x)
+
+
+def _symmetry(problem: _Problem, rel_gap: float) -> Symmetry | None:
+    """The symmetries a search may use (:attr:`CertifySettings.symmetries`), or None."""
+    quantity = problem.quantity
+    if problem.form is None or not quantity.settings.symmetries:
+        return None
+    tp, layout = problem.form
+    points = np.array([0.5 * (problem.lo + problem.hi)] + list(problem.starts)).reshape(-1, quantity.d)
+    values = quantity.value(points)
+    best = int(np.argmax(values))
+    tolerance = quantity.settings.symmetry_share * rel_gap * abs(float(values[best]))
+    return find_symmetry(tp, layout, layout.shape[0], problem.lo, problem.hi, tolerance, points[best])
+
+
 # --- branch and bound -----------------------------------------------------------------------
 @dataclass
 class _Outcome:
@@ -1575,6 +1638,9 @@ class _Problem:
     hi: np.ndarray
     starts: tuple[np.ndarray, ...]
     note: str
+    #: the exact trigonometric form of the term and the output index of each entry of the quantity,
+    #: indexed by joints, where the search coordinates are that form's variables (for its symmetries)
+    form: tuple[TrigPolynomial, np.ndarray] | None = None
 
 
 #: Trigonometric forms of M and their Christoffel symbols, by dynamics object and settings
@@ -1633,11 +1699,12 @@ class _Builder:
             return None, None
         return np.asarray(b.q, float), (None if b.v is None else np.asarray(b.v, float))
 
-    def _problem(self, quantity: _Quantity, name: str, note: str) -> _Problem:
+    def _problem(self, quantity: _Quantity, name: str, note: str,
+                 form: tuple[TrigPolynomial, np.ndarray] | None = None) -> _Problem:
         dims = list(quantity.emb.dims)
         q, v = self._witness(name)
         starts = () if q is None else (quantity.start(np.clip(q, self.lo, self.hi), v),)
-        return _Problem(quantity, self.lo[dims], self.hi[dims], starts, note)
+        return _Problem(quantity, self.lo[dims], self.hi[dims], starts, note, form)
 
     def _trig_form(self, f: ca.Function, dims: list[int]) -> TrigPolynomial | None:
         """The exact trigonometric-polynomial form of ``f`` in ``dims`` when it exists and its grid is small enough."""
@@ -1700,8 +1767,10 @@ class _Builder:
         name = "M_max" if largest else "M_min"
         fM = ca.Function("M_inv", [self.q], [self.dyn.M(self.q_inv)])
         tp = self.mass_form()
+        form = None
         if tp is not None:
             emb = _Embedding(self.fixed, tuple(tp.dims))
+            form = (tp, _upper_triangle_index(n))
             model: _TermModel = _TrigTerm(tp, _upper_triangle_index(n), self.second_order,
                                           diagonal=self.second_order and name in self.settings.loewner,
                                           centre_order=self._centre_order(name))
@@ -1709,7 +1778,7 @@ class _Builder:
             emb = _Embedding(self.fixed, tuple(_depends(self.dyn.M(self.q_inv), self.q, n)))
             model = _GraphTerm(fM, emb, n)
         self.say(f"certifying {name} over {emb.d} joints")
-        return self._problem(_Eigen(model, emb, self.settings, fM, n, largest), name, self.inv_note)
+        return self._problem(_Eigen(model, emb, self.settings, fM, n, largest), name, self.inv_note, form)
 
     def gravity(self) -> _Problem:
         """The search of :math:`\\|G(q)\\|_2`."""
@@ -1717,15 +1786,17 @@ class _Builder:
         dims = _depends(self.dyn.G(self.q), self.q, self.n)
         self.say("building the trigonometric-polynomial form of G")
         tp = self._trig_form(fG, dims)
+        form = None
         if tp is not None:
             emb = _Embedding(self.fixed, tuple(tp.dims))
+            form = (tp, np.arange(self.n))
             model: _TermModel = _TrigTerm(tp, np.arange(self.n), self.second_order,
                                           centre_order=self._centre_order("G_max"))
         else:
             emb = _Embedding(self.fixed, tuple(dims))
             model = _GraphTerm(fG, emb, self.n)
         self.say(f"certifying G_max over {emb.d} joints")
-        return self._problem(_Gravity(model, emb, self.settings, fG, self.n), "G_max", "")
+        return self._problem(_Gravity(model, emb, self.settings, fG, self.n), "G_max", "", form)
 
     def _christoffel_check(self, tp: TrigPolynomial, index: np.ndarray, fC: ca.Function) -> tuple[float, float]:
         """Largest deviation of Pinocchio's C from the Christoffel factorisation at seeded states, and the scale of C."""
@@ -1749,6 +1820,7 @@ class _Builder:
         emb = _Embedding(self.fixed, tuple(_depends(Cexpr, self.q, n)))
         model: _TermModel = _GraphTerm(fC, emb, n, slices=True)
         note = self.inv_note
+        form = None
         tpM = self.mass_form() if s.coriolis == "christoffel" else None
         if tpM is not None:
             tp, index = self._christoffel_form(tpM)
@@ -1756,6 +1828,7 @@ class _Builder:
             if dev <= 1e-6 * scale:
                 emb = _Embedding(self.fixed, tuple(tp.dims))
                 model = _TrigTerm(tp, index, self.second_order, centre_order=self._centre_order("C_max"))
+                form = (tp, index)
                 note = "; ".join(x for x in (self.inv_note, (
                     f"C bounded as the Christoffel-symbol factorisation of M; Pinocchio's C equals it "
                     f"(largest deviation {dev:.1e} at 256 sampled states, |C| up to {scale:.2g})")) if x)
@@ -1763,10 +1836,11 @@ class _Builder:
                 log.warning("C differs from the Christoffel factorisation of M by %.3g: using the graph of C", dev)
         if emb.d + n - 1 <= s.max_sphere_dims:
             quantity: _Quantity = _CoriolisSphere(model, emb, s, fC, n, self.second_order)
+            form = None  # the search runs over velocity directions too
         else:
             quantity = _Coriolis(model, emb, s, fC, n)
         self.say(f"certifying C_max over {emb.d} joints")
-        return self._problem(quantity, "C_max", note)
+        return self._problem(quantity, "C_max", note, form)
 
 
 def _enclosure(kind: str, lower_attained: float, upper_proven: float) -> tuple[float, float]:
@@ -1786,7 +1860,17 @@ def _gap(lo: float, hi: float, kind: str) -> float:
 def _run(problem: _Problem, budget_s: float, rel_gap: float, say: Callable[[str], None]) -> CertifiedBound:
     quantity = problem.quantity
     roots = quantity.roots(problem.lo, problem.hi)
-    out = _branch_and_bound(quantity, roots, budget_s, rel_gap, list(problem.starts), say)
+    starts = list(problem.starts)
+    notes = [problem.note] if problem.note else []
+    symmetry = _symmetry(problem, rel_gap)
+    if symmetry is not None:
+        described = symmetry.describe(problem.lo, problem.hi)
+        say(f"{quantity.name}: {described}")
+        notes.append(described)
+        quantity = _Folded(quantity, symmetry, symmetry.share(problem.lo, problem.hi))
+        roots = [symmetry.reduced_box(lo, hi) for lo, hi in roots]
+        starts = [symmetry.fold(x) for x in starts]
+    out = _branch_and_bound(quantity, roots, budget_s, rel_gap, starts, say)
     lo, hi = _enclosure(quantity.kind, out.lower, out.upper)
     sign = 1.0 if quantity.kind == "sup" else -1.0
     history = tuple((t, g) for t, g in out.history)
@@ -1794,7 +1878,6 @@ def _run(problem: _Problem, budget_s: float, rel_gap: float, say: Callable[[str]
     finite = math.isfinite(out.upper)
     if lo > hi:  # the attained end was bounded more loosely than the proven end: both are sound
         lo, hi = hi, lo
-    notes = [problem.note] if problem.note else []
     if not out.converged:
         notes.append(
             f"time budget {budget_s:g} s ran out at relative gap {gap:.3g} > {rel_gap:g}: "
