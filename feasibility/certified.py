@@ -1020,6 +1020,25 @@ def _multisets3(n: int) -> tuple[np.ndarray, np.ndarray]:
 #: unfolding bound, divided by it, is still above the threshold is not refined. It does not bear on soundness.
 UNFOLD_EXCESS = 1.3
 
+#: Vertex tensors of a box refined by the sextic form first (those of largest unfolding bound); the
+#: others only if these fall below the threshold. It does not bear on soundness.
+SEXTIC_FIRST = 2
+
+
+@functools.cache
+def _sextic_plan(n: int) -> tuple[np.ndarray, ...]:
+    """The triples of :func:`_multisets3`, the pairs ``a <= b`` (``px``, ``py``), and for each triple
+    ``(a, b, c)`` the pair and the third index of its three products ``Q_ab C_c, Q_ac C_b, Q_bc C_a``
+    (``pc``, ``cc``, each ``(T, 3)``)."""
+    trip, mult = _multisets3(n)
+    pairs = list(itertools.combinations_with_replacement(range(n), 2))
+    index = {p: i for i, p in enumerate(pairs)}
+    pc = np.array([[index[(a, b)], index[(a, c)], index[(b, c)]] for a, b, c in trip.tolist()])
+    cc = np.array([[c, b, a] for a, b, c in trip.tolist()])
+    px = np.array([p[0] for p in pairs])
+    py = np.array([p[1] for p in pairs])
+    return trip, mult, px, py, pc, cc
+
 
 def _sextic_norm_upper(T: np.ndarray) -> np.ndarray:
     """Rigorous upper bound of :math:`\\|T\\|_\\sigma` for float tensors ``(..., k, i, j)`` from the sextic form.
@@ -1030,7 +1049,10 @@ def _sextic_norm_upper(T: np.ndarray) -> np.ndarray:
     linear in :math:`u \\otimes u \\otimes u` (unit, symmetric), so with :math:`H` averaged over
     the orderings of :math:`(a, b, c)`, :math:`\\|T\\|_\\sigma^6 \\le \\lambda_{\\max}(K)`,
     :math:`K = \\sum_{abc} \\operatorname{vec} H_{abc} \\operatorname{vec} H_{abc}^\\top`
-    (:math:`n^2 \\times n^2`). Float errors: :math:`|\\hat H - H| \\le \\gamma_{3n+10}\\,\\overline H`
+    (:math:`n^2 \\times n^2`), the average computed as
+    :math:`(Q_{ab}C_c + Q_{ac}C_b + Q_{bc}C_a)/6` with :math:`Q_{ab} = C_aC_b^\\top + C_bC_a^\\top`
+    (two sums of :math:`n` products, three additions, two roundings of the weights).
+    Float errors: :math:`|\\hat H - H| \\le \\gamma_{3n+10}\\,\\overline H`
     with :math:`\\overline H` the same products of :math:`|C_k|`; then
     :math:`\\|\\hat K - K\\|_2 \\le \\epsilon(2F + \\epsilon) + \\gamma_{m}F^2`,
     :math:`F = \\|\\overline H\\|_F`, :math:`\\epsilon = \\gamma_{3n+10} F`.
@@ -1038,18 +1060,24 @@ def _sextic_norm_upper(T: np.ndarray) -> np.ndarray:
     shape = T.shape[:-3]
     n = T.shape[-1]
     C = T.reshape((-1, n, n, n))
-    chunk = max(1, 2**22 // n**5)  # H holds n^5 floats a tensor
+    chunk = max(1, 2**22 // n**5)  # R holds n^4 (n + 1) / 2 floats a tensor
     if C.shape[0] > chunk:
         return np.concatenate([_sextic_norm_upper(C[i:i + chunk]) for i in range(0, C.shape[0], chunk)]).reshape(shape)
-    trip, mult = _multisets3(n)
-    w = np.sqrt(mult)
-
-    a, b, c = trip.T
-    P = C[:, :, None] @ np.swapaxes(C, -1, -2)[:, None]  # (N, a, b, i, k): C_a C_b^T
-    H = P[:, :, :, None] @ C[:, None, None]  # (N, a, b, c, i, l): C_a C_b^T C_c
-    Hs = (H[:, a, b, c] + H[:, a, c, b] + H[:, b, a, c] + H[:, b, c, a] + H[:, c, a, b] + H[:, c, b, a]) / 6.0
-    Hs = Hs.reshape(C.shape[0], len(trip), n * n) * w[None, :, None]
-    K = np.swapaxes(Hs, -1, -2) @ Hs
+    if C.shape[0] == 0:
+        return np.zeros(shape)
+    trip, mult, px, py, pc, cc = _sextic_plan(n)
+    w = np.sqrt(mult) / 6.0
+    N = C.shape[0]
+    Cf = C.reshape(N, n * n, n)
+    P = (Cf @ np.swapaxes(Cf, -1, -2)).reshape(N, n, n, n, n)  # [a, i, b, k]: (C_a C_b^T)_ik
+    Qp = P[:, px, :, py] + P[:, py, :, px]  # (pairs, N, i, k): C_a C_b^T + C_b C_a^T for a <= b
+    Ct = np.ascontiguousarray(C.transpose(0, 2, 1, 3)).reshape(N, n, n * n)  # [k, (c, l)]
+    R = (np.ascontiguousarray(Qp.transpose(1, 0, 2, 3)).reshape(N, -1, n) @ Ct).reshape(N, len(px), n, n, n)
+    # R[:, p, i, c, l] = (Q_p C_c)_il; the average over the orderings of (a, b, c) is
+    # (Q_ab C_c + Q_ac C_b + Q_bc C_a) / 6
+    Hs = R[:, pc[:, 0], :, cc[:, 0]] + R[:, pc[:, 1], :, cc[:, 1]] + R[:, pc[:, 2], :, cc[:, 2]]  # (T, N, i, l)
+    Hs = Hs.reshape(len(trip), N, n * n) * w[:, None, None]
+    K = np.einsum("tna,tnb->nab", Hs, Hs, optimize=True)
     # sum over all orderings of ||C_a||_F^2 ||C_b||_F^2 ||C_c||_F^2 bounds ||H-bar||_F^2 (Frobenius submultiplicative)
     F = SAFE * np.sum(C * C, axis=(1, 2, 3)) ** 1.5
     eps_h = _gamma(3 * n + 10) * SAFE * F
@@ -1186,8 +1214,17 @@ class _Coriolis(_Quantity):
         rem[pick] = np.minimum(rem[pick], _sextic_norm_upper(e[pick]))
         out = per_vertex.copy()
         sub = out[pick]
-        above = sub > (threshold - rem[pick])[:, None]
-        sub[above] = np.minimum(sub[above], _sextic_norm_upper(Tv[pick][above]))
+        Tp = Tv[pick]
+        limit = (threshold - rem[pick])[:, None]
+        above = sub > limit
+        # first the vertices of largest unfolding bound: a box that one of them keeps above the
+        # threshold is not set aside whatever the others give, and they keep their unfolding bounds
+        rank = np.empty_like(sub, dtype=int)
+        np.put_along_axis(rank, np.argsort(-sub, axis=1), np.arange(sub.shape[1])[None, :], axis=1)
+        first = above & (rank < SEXTIC_FIRST)
+        sub[first] = np.minimum(sub[first], _sextic_norm_upper(Tp[first]))
+        rest = above & ~first & ~np.any(first & (sub > limit), axis=1)[:, None]
+        sub[rest] = np.minimum(sub[rest], _sextic_norm_upper(Tp[rest]))
         out[pick] = sub
         return out, rem
 

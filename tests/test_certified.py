@@ -7,6 +7,7 @@ eigenvalues, and dense seeded sampling of the three 7- and 6-joint arms.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import time
@@ -592,6 +593,24 @@ def test_remainder_tensor_norm_bound_is_near_the_norm_and_holds_for_signed_tenso
     E[3, 0, 0, 0] = np.inf
     b_inf = _tensor_majorant_norm(E)
     assert np.isinf(b_inf[3]) and np.array_equal(np.delete(b_inf, 3), np.delete(b, 3))
+
+
+def test_sextic_tensor_norm_bound_is_the_sixth_root_of_the_naive_sextic_matrix_eigenvalue() -> None:
+    # Oracle: K built term by term from its definition, H_abc = C_a C_b^T C_c averaged over the six
+    # orderings of each multiset {a, b, c}, weighted by the number of orderings; the bound lies at or
+    # just above lambda_max(K)^(1/6) (its rounding allowance only).
+    rng = np.random.default_rng(8)
+    n = 4
+    T = rng.normal(size=(5, n, n, n))
+    bound = _sextic_norm_upper(T)
+    for t, b in zip(T, bound):
+        K = np.zeros((n * n, n * n))
+        for trip in itertools.combinations_with_replacement(range(n), 3):
+            orders = set(itertools.permutations(trip))
+            H = sum(t[a] @ t[b].T @ t[c] for a, b, c in orders) / len(orders)
+            K += len(orders) * np.outer(H.ravel(), H.ravel())
+        exact = np.linalg.eigvalsh(K)[-1] ** (1 / 6)
+        assert exact <= b <= exact * (1 + 1e-9)
 
 
 def test_sextic_tensor_norm_bound_holds_against_a_dense_search() -> None:
