@@ -54,6 +54,7 @@ LAYERS: dict[str, int] = {
     "feasibility.bounds": CORE,
     "feasibility.interval": CORE,
     "feasibility.certified": CORE,
+    "feasibility.symmetry": CORE,
     "feasibility.tbg": CORE,
     "feasibility.problem": CORE,
     "feasibility.conditions": CORE,
