@@ -50,7 +50,11 @@ Structure used: a term that does not depend on a joint (casadi's structural
 joint attached to the fixed base, because moving that joint moves the whole
 arm rigidly and kinetic energy (hence :math:`M` and its Christoffel-type
 factorisation) is invariant under rigid motions. That joint is fixed at 0
-(``use_base_invariance``).
+(``use_base_invariance``). Where the term's exact trigonometric form is
+symmetric under flips or half-turns of joint angles that map the box onto
+itself, only the part of the box they fold it onto is searched, the bounded
+departure from symmetry added to every bound (:mod:`feasibility.symmetry`,
+``symmetries``).
 """
 
 from __future__ import annotations
