@@ -38,7 +38,7 @@ from . import conditions, plotting
 from .diagnosis import Diagnosis, diagnose, scaled_box
 from .bounds import BoundSettings, DynamicsBounds, compute_bounds, format_bounds
 from .box import ConstraintBox
-from .certified import TARGET_GAPS, certify_bounds
+from .certified import TARGET_GAPS, CertifySettings, certify_bounds
 from .cli import add_robot_arguments, dump_json, load_config, progress_printer, robot_and_box, run_cli
 from .dynamics import Dynamics
 from .errors import FeasibilityError, InfeasibleError, InputError
@@ -332,6 +332,7 @@ def build_report(
     epsilon: float | None = None,
     certified: bool = False,
     budget_s: float = 60.0,
+    processes: int = 1,
     simulate: int = 0,
     controller_gains: Any = None,
     progress: Callable[[str], None] | None = None,
@@ -360,6 +361,9 @@ def build_report(
         Also compute certified enclosures of the bounds and Theorem 1 from their upper ends.
     budget_s
         Time budget per certified bound [s].
+    processes
+        Processes that bound the boxes of each certified search (forked; the
+        same result as one, :attr:`feasibility.certified.CertifySettings.processes`).
     simulate
         Boundary samples per set and prescribed time for the simulated check of
         each set the report shows (0: none). Needs controller ``gains``; for the
@@ -422,7 +426,7 @@ def build_report(
     cert = None
     if certified:
         start = time.perf_counter()
-        cert = _certified_part(dyn, box, bounds, points, sigma, budget_s, say)
+        cert = _certified_part(dyn, box, bounds, points, sigma, budget_s, processes, say)
         timings["certified"] = time.perf_counter() - start
     return FeasibilityReport(
         robot=robot, box=box, bounds=bounds, system=system, T_values=T_tuple, sigma_choice=str(sigma),
@@ -459,10 +463,11 @@ def _simulated(robot: Robot, box: ConstraintBox, system: conditions.SystemBounds
 
 
 def _certified_part(dyn: Dynamics, box: ConstraintBox, bounds: DynamicsBounds, base: Sequence[TPoint],
-                    sigma: str, budget_s: float, say: Callable[[str], None]) -> dict[str, Any]:
-    say(f"certified enclosures (budget {budget_s:g} s per bound)")
+                    sigma: str, budget_s: float, processes: int, say: Callable[[str], None]) -> dict[str, Any]:
+    say(f"certified enclosures (budget {budget_s:g} s per bound, {processes} process(es))")
     # each search stops at its bound's target gap (as `feasibility.bounds --certified` does)
-    cert = certify_bounds(dyn, box, bounds, budget_s=budget_s, rel_gap=TARGET_GAPS, progress=say)
+    cert = certify_bounds(dyn, box, bounds, budget_s=budget_s, rel_gap=TARGET_GAPS, progress=say,
+                          settings=CertifySettings(processes=processes))
     names = ("M_max", "M_min", "C_max", "G_max", "F_max")
     out: dict[str, Any] = {
         "bounds": {name: c.to_dict() for name, c in cert.items()},
@@ -964,6 +969,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="sampling seed")
     parser.add_argument("--certified", action="store_true", help="add certified bounds and the quantities from them")
     parser.add_argument("--budget-s", type=float, default=60.0, help="time budget per certified bound [s]")
+    parser.add_argument("--processes", type=int, default=1,
+                        help="processes bounding the boxes of each certified search (forked; same result)")
     parser.add_argument("--simulate", type=int, default=0, metavar="N",
                         help="simulate the controller from N boundary states of each set at each T (default 0: off)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
@@ -973,6 +980,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.format not in FORMATS:
         raise InputError("--format", args.format, f"choose one of {', '.join(FORMATS)}")
+    if not args.processes >= 1:
+        raise InputError("--processes", args.processes, "give at least 1 process, e.g. --processes 2")
+    if not args.budget_s > 0:
+        raise InputError("--budget-s", args.budget_s, "give a positive time budget in seconds, e.g. --budget-s 120")
     if args.simulate < 0 or args.simulate > 10000:
         raise InputError("--simulate", args.simulate, "give a number of boundary states from 0 to 10000 per set")
     config = load_config(args.config)
@@ -1003,7 +1014,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         report = build_report(
             robot, box, T_values, sigma=sigma, epsilon=args.epsilon,
             bound_settings=BoundSettings(args.samples, args.starts, args.seed),
-            certified=args.certified, budget_s=args.budget_s, simulate=args.simulate, progress=say,
+            certified=args.certified, budget_s=args.budget_s, processes=args.processes, simulate=args.simulate,
+            progress=say,
             campaigns=campaigns,
         )
         print(render(report, args.format))

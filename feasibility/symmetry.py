@@ -12,7 +12,10 @@ Two kinds are looked for on an exact trigonometric-polynomial form
   :math:`a`'s axis meets the previous joint's axis at a right angle (the
   shoulder of most arms), turning the arm beyond it by :math:`\\pi` about
   the axis reverses the previous axis and nothing else, so
-  :math:`M(q + \\pi e_a) = SM(q)S`.
+  :math:`M(q + \\pi e_a) = SM(q)S`. A half-turn may come with flips of
+  other coordinates (:math:`R_z(a)R_y(b)R_z(c) = R_z(a+\\pi)R_y(-b)R_z(c+\\pi)`:
+  the link between is turned about its own axis, which a nearly symmetric
+  link does not feel).
 
 Then :math:`\\lambda(M)`, the Coriolis tensor norm and :math:`\\|G\\|`
 take the same values at a point and its image, and a search need only cover
@@ -46,7 +49,8 @@ in reduced form over GF(2): each generator flips one *pivot* coordinate that
 no other generator flips, so the part of the box with every pivot at least
 0 meets every orbit. A half-turn of a coordinate whose box is wider than
 :math:`\\pi` maps :math:`[lo, hi - \\pi)` into :math:`[lo + \\pi, hi)`, so the part
-with :math:`q_a \\ge hi - \\pi` is enough. :meth:`Symmetry.fold` maps a point
+with :math:`q_a \\ge hi - \\pi` is enough; the flips that go with a
+half-turn change only coordinates that are neither pivots nor turned. :meth:`Symmetry.fold` maps a point
 into the part searched; a bound over that part plus the margins of the maps
 used bounds the whole box.
 """
@@ -85,6 +89,9 @@ class Symmetry:
         a point of the box and its image in the part searched.
     joints
         The joint (configuration index) of each search coordinate, for messages.
+    turn_flips
+        For each half-turn, the coordinates flipped with it (symmetric about
+        0, neither pivots nor turned; empty for a plain half-turn).
     """
 
     generators: tuple[tuple[int, ...], ...]
@@ -93,6 +100,7 @@ class Symmetry:
     turn_hi: tuple[float, ...]
     margin: float
     joints: tuple[int, ...]
+    turn_flips: tuple[tuple[int, ...], ...] = ()
 
     def fold(self, x: np.ndarray) -> np.ndarray:
         """The image ``(d,)`` of a point of the box in the part searched (:meth:`reduced_box`).
@@ -106,9 +114,11 @@ class Symmetry:
         for flips, pivot in zip(self.generators, self.pivots):
             if y[pivot] < 0:
                 y[list(flips)] = -y[list(flips)]
-        for a, hi in zip(self.turns, self.turn_hi):
+        flips = self.turn_flips or ((),) * len(self.turns)
+        for a, hi, F in zip(self.turns, self.turn_hi, flips):
             if y[a] < hi - math.pi:
                 y[a] = min(y[a] + math.pi, hi)
+                y[list(F)] = -y[list(F)]
         return y
 
     def reduced_box(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -146,7 +156,10 @@ class Symmetry:
             The box ``(d,)`` of the search coordinates [rad].
         """
         parts = ["q_j -> -q_j for joints " + ", ".join(str(self.joints[a] + 1) for a in g) for g in self.generators]
-        parts += [f"q_{self.joints[a] + 1} -> q_{self.joints[a] + 1} + pi" for a in self.turns]
+        flips = self.turn_flips or ((),) * len(self.turns)
+        parts += [f"q_{self.joints[a] + 1} -> q_{self.joints[a] + 1} + pi"
+                  + (" with q_j -> -q_j for joints " + ", ".join(str(self.joints[f] + 1) for f in F) if F else "")
+                  for a, F in zip(self.turns, flips)]
         return (f"searched over {self.share(lo, hi):.3g} of the box's volume by symmetries of the dynamics "
                 f"({'; '.join(parts)}); the rest differs by at most {self.margin:.2e}, added to every bound")
 
@@ -163,19 +176,8 @@ def parity_masses(tp: TrigPolynomial) -> np.ndarray:
     tp
         The trigonometric polynomial.
     """
-    mag = np.abs(tp.mid) + tp.rad
-    d = tp.d
-    for a in range(d):
-        x = np.moveaxis(mag, a + 1, -1)
-        B = x.shape[-1]
-        cos_slots = [0] + list(range(1, B, 2))  # constant and cos k q
-        sin_slots = list(range(2, B, 2))
-        parts = [x[..., cos_slots].sum(axis=-1), x[..., sin_slots].sum(axis=-1) if sin_slots else np.zeros(x.shape[:-1])]
-        mag = np.moveaxis(np.stack(parts, axis=-1), -1, a + 1)
-    # bit a of the column is variable a: reverse the axes so that the C-order flattening puts variable 0 lowest
-    flat = np.transpose(mag, [0] + list(range(d, 0, -1))).reshape(tp.m, -1)
-    terms = int(np.prod(tp.mid.shape[1:])) if d else 1
-    return (1.0 + _gamma_f(terms + 2)) * flat + 1e-300
+    terms = int(np.prod(tp.mid.shape[1:])) if tp.d else 1
+    return (1.0 + _gamma_f(terms + 2)) * _classes(np.abs(tp.mid) + tp.rad) + 1e-300
 
 
 def _sign_patterns(layout: np.ndarray, n: int) -> np.ndarray:
@@ -213,22 +215,64 @@ def _flip_margins(tp: TrigPolynomial, layout: np.ndarray, expected: np.ndarray) 
                      for t in bits])
 
 
-def _turn_margins(tp: TrigPolynomial, layout: np.ndarray, expected: np.ndarray) -> np.ndarray:
-    """The margin ``(d,)`` of the half-turn :math:`q_a \\to q_a + \\pi` of each search coordinate.
+def _turn_margins(tp: TrigPolynomial, layout: np.ndarray, expected: np.ndarray,
+                  companions: list[int]) -> tuple[np.ndarray, list[tuple[int, ...]], np.ndarray]:
+    """The margin ``(d,)`` of the best half-turn of each search coordinate, and the flips that go with it.
 
-    A term of frequency :math:`k` in :math:`q_a` changes sign under it when
-    :math:`k` is odd.
+    The map is :math:`q_a \\to q_a + \\pi` together with :math:`q_f \\to -q_f` for
+    ``f`` in a subset of ``companions`` (other than ``a``; the empty subset is
+    the plain half-turn). A term changes sign under it when its frequency in
+    :math:`q_a` is odd, times once for each companion in which it is a sine.
+    Returns, for each ``a``, the least margin over the subsets, that subset,
+    and the margin of the plain half-turn.
     """
     mag = np.abs(tp.mid) + tp.rad
     terms = int(np.prod(tp.mid.shape[1:]))
-    margins = np.empty(tp.d)
-    for a in range(tp.d):
+    d = tp.d
+    margins = np.full(d, math.inf)
+    plain = np.full(d, math.inf)
+    best: list[tuple[int, ...]] = [()] * d
+    for a in range(d):
+        # classes: sine or not in every variable (bits), and the parity of the frequency in q_a
         x = np.moveaxis(mag, a + 1, -1)
         k = np.array([0] + [j for j in range(1, tp.K[a] + 1) for _ in (0, 1)])
-        changed = x[..., k % 2 == 1].reshape(tp.m, -1).sum(axis=1)
-        kept = x[..., k % 2 == 0].reshape(tp.m, -1).sum(axis=1)
-        margins[a] = _best_margin(changed, kept, tp, layout, expected, terms)
-    return margins
+        sine = np.array([0] + [t for _ in range(1, tp.K[a] + 1) for t in (0, 1)])
+        parts = [x[..., (k % 2 == o) & (sine == t)].sum(axis=-1) for o in (0, 1) for t in (0, 1)]
+        by_axis = np.moveaxis(np.stack(parts, axis=-1).reshape(x.shape[:-1] + (2, 2)), (-2, -1), (0, a + 2))
+        # by_axis: (odd, m, ..., sine_a, ...): the sine classes of the other axes follow
+        masses = np.stack([_classes(by_axis[o], skip=a) for o in (0, 1)])  # (2, m, 2^d)
+        bits = np.arange(1 << d)
+        others = [f for f in companions if f != a]
+        for F in itertools.chain.from_iterable(itertools.combinations(others, r) for r in range(len(others) + 1)):
+            flip = sum(1 << f for f in F)
+            par = np.array([bin(int(b) & flip).count("1") & 1 for b in bits])  # (2^d,)
+            changed = masses[1][:, par == 0].sum(axis=1) + masses[0][:, par == 1].sum(axis=1)
+            kept = masses[0][:, par == 0].sum(axis=1) + masses[1][:, par == 1].sum(axis=1)
+            m = _best_margin(changed, kept, tp, layout, expected, terms + (1 << d))
+            if not F:
+                plain[a] = m
+            if m < margins[a]:
+                margins[a], best[a] = m, F
+    return margins, best, plain
+
+
+def _classes(mag: np.ndarray, skip: int | None = None) -> np.ndarray:
+    """Magnitudes ``(m, B_1, ..., B_d)`` summed by the set of variables in sine: ``(m, 2**d)``, bit ``a`` variable ``a``.
+
+    ``skip``: a variable whose axis already holds the two classes (not sine, sine).
+    """
+    d = mag.ndim - 1
+    for a in range(d):
+        if a == skip:
+            continue
+        x = np.moveaxis(mag, a + 1, -1)
+        B = x.shape[-1]
+        cos_slots = [0] + list(range(1, B, 2))  # constant and cos k q
+        sin_slots = list(range(2, B, 2))
+        parts = [x[..., cos_slots].sum(axis=-1), x[..., sin_slots].sum(axis=-1) if sin_slots else np.zeros(x.shape[:-1])]
+        mag = np.moveaxis(np.stack(parts, axis=-1), -1, a + 1)
+    # reverse the axes so that the C-order flattening puts variable 0 in the lowest bit
+    return np.transpose(mag, [0] + list(range(d, 0, -1))).reshape(mag.shape[0], -1)
 
 
 def _reduced_basis(group: set[int], priority: list[int]) -> tuple[list[int], list[int]]:
@@ -291,9 +335,14 @@ def find_symmetry(tp: TrigPolynomial, layout: np.ndarray, n: int, lo: np.ndarray
     width = hi - lo
     # a half-turn that would take off under 1% of the width is not worth its margin
     turnable = [a for a in range(d) if 1.01 * math.pi < width[a] <= 2.0 * math.pi]
-    turn_margin = _turn_margins(tp, layout, expected) if turnable else np.full(d, math.inf)
-    turn_candidates = sorted((a for a in turnable if turn_margin[a] <= tolerance), key=lambda a: turn_margin[a])
     symmetric = [a for a in range(d) if lo[a] == -hi[a] and hi[a] > 0]
+    # coordinates a half-turn may flip along: symmetric, and not reduced by a half-turn themselves
+    companions = [a for a in symmetric if a not in turnable]
+    if turnable:
+        turn_margin, turn_flips, plain_margin = _turn_margins(tp, layout, expected, companions)
+    else:
+        turn_margin, turn_flips, plain_margin = np.full(d, math.inf), [()] * d, np.full(d, math.inf)
+    turn_candidates = sorted((a for a in turnable if turn_margin[a] <= tolerance), key=lambda a: turn_margin[a])
     group = {0}
     flip_margin = np.zeros(1)
     if symmetric:
@@ -305,18 +354,27 @@ def find_symmetry(tp: TrigPolynomial, layout: np.ndarray, n: int, lo: np.ndarray
             grown = group | {g ^ t for g in group}
             if t not in group and all(flip_margin[g] <= tolerance for g in grown):
                 group = grown
-    # pivots away from the coordinates a half-turn may reduce
+    # pivots away from the coordinates the half-turns change
     reach = np.zeros(d) if point is None else -np.abs(np.asarray(point, float)) / np.maximum(hi, 1e-300)
-    priority = sorted((a for a in range(d) if a not in turn_candidates), key=lambda a: (reach[a], a)) + turn_candidates
+    used = set(turn_candidates) | {f for a in turn_candidates for f in turn_flips[a]}
+    priority = (sorted((a for a in range(d) if a not in used), key=lambda a: (reach[a], a))
+                + sorted(used - set(turn_candidates)) + turn_candidates)
     basis, pivots = _reduced_basis(group, priority)
     margin = float(max(flip_margin[g] for g in group))
     turns: list[int] = []
+    companion_flips: list[tuple[int, ...]] = []
     for a in turn_candidates:
-        if a not in pivots and margin + turn_margin[a] <= tolerance:
+        if a in pivots:
+            continue
+        F, cost = turn_flips[a], turn_margin[a]
+        if any(f in pivots for f in F):
+            F, cost = (), plain_margin[a]
+        if margin + cost <= tolerance:
             turns.append(a)
-            margin += float(turn_margin[a])
+            companion_flips.append(F)
+            margin += float(cost)
     if not basis and not turns:
         return None
     generators = tuple(tuple(a for a in range(d) if b >> a & 1) for b in basis)
     return Symmetry(generators, tuple(pivots), tuple(turns), tuple(float(hi[a]) for a in turns),
-                    float(margin), tuple(tp.dims))
+                    float(margin), tuple(tp.dims), tuple(companion_flips))

@@ -71,6 +71,8 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
         (("--robot", "r2", "--format", "yaml"), "choose one of"),
         (("--robot", "r2", "--store", "runs.sqlite"), "--simulate"),
         (("--robot", "r2", "--simulate", "2", "--executor", "spark"), "--executor"),
+        (("--robot", "r2", "--certified", "--processes", "0"), "--processes"),
+        (("--robot", "r2", "--certified", "--budget-s", "0"), "--budget-s"),
     ],
 )
 def test_cli_bad_input(args: tuple[str, ...], needle: str) -> None:

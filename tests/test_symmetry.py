@@ -58,20 +58,23 @@ def test_iiwa14_has_the_mirror_flip_and_the_shoulder_half_turn_and_fr3_no_flip()
     assert sym3 is None or sym3.generators == ()
 
 
-@pytest.mark.parametrize("robot", ["iiwa14", "ur5e"])
-def test_a_point_and_its_fold_differ_by_at_most_the_margin_pinocchio(robot: str) -> None:
+@pytest.mark.parametrize("robot, keys", [("iiwa14", "MCG"), ("ur5e", "MCG"), ("fr3", "C")])
+def test_a_point_and_its_fold_differ_by_at_most_the_margin_pinocchio(robot: str, keys: str) -> None:
     # Pinocchio's M, G and Coriolis slices at 300 seeded configurations of the box and at their images
     # in the part searched: eigenvalues of M, |G| and the singular values of the three unfoldings of the
     # slice tensor (each invariant under the sign patterns, 1-Lipschitz in the Frobenius norm) move by
-    # at most the margin.
+    # at most the margin. FR3's C folds by a half-turn of q3 with a flip of q2.
     dyn, problems = _problems(robot)
     n = dyn.n
     rng = np.random.default_rng(7)
     slices = coriolis_slices(dyn)
-    for key, p in problems.items():
+    for key in keys:
+        p = problems[key]
         tp, layout = p.form
-        sym = find_symmetry(tp, layout, n, p.lo, p.hi, tolerance=1e-1)
+        sym = find_symmetry(tp, layout, n, p.lo, p.hi, tolerance=1e-1 if robot != "fr3" else 1e-2)
         assert sym is not None, (robot, key)
+        if robot == "fr3":
+            assert sym.generators == () and sym.turns == (1,) and sym.turn_flips == ((0,),)
         dims = list(tp.dims)
         rlo, rhi = sym.reduced_box(p.lo, p.hi)
         for _ in range(300):
