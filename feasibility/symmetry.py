@@ -50,7 +50,9 @@ no other generator flips, so the part of the box with every pivot at least
 0 meets every orbit. A half-turn of a coordinate whose box is wider than
 :math:`\\pi` maps :math:`[lo, hi - \\pi)` into :math:`[lo + \\pi, hi)`, so the part
 with :math:`q_a \\ge hi - \\pi` is enough; the flips that go with a
-half-turn change only coordinates that are neither pivots nor turned. :meth:`Symmetry.fold` maps a point
+half-turn change only coordinates that are neither pivots nor turned. An
+interval wider than :math:`2\\pi` is first cut to :math:`2\\pi`: the forms are
+exactly :math:`2\\pi`-periodic in every variable. :meth:`Symmetry.fold` maps a point
 into the part searched; a bound over that part plus the margins of the maps
 used bounds the whole box.
 """
@@ -92,6 +94,12 @@ class Symmetry:
     turn_flips
         For each half-turn, the coordinates flipped with it (symmetric about
         0, neither pivots nor turned; empty for a plain half-turn).
+    periods
+        Coordinates whose interval is wider than :math:`2\\pi`, cut to
+        :math:`[hi_a - 2\\pi, hi_a]`: the form is :math:`2\\pi`-periodic in each
+        variable, so this map is exact (no margin).
+    period_hi
+        The upper end of the box in each coordinate of ``periods`` [rad].
     """
 
     generators: tuple[tuple[int, ...], ...]
@@ -101,6 +109,8 @@ class Symmetry:
     margin: float
     joints: tuple[int, ...]
     turn_flips: tuple[tuple[int, ...], ...] = ()
+    periods: tuple[int, ...] = ()
+    period_hi: tuple[float, ...] = ()
 
     def fold(self, x: np.ndarray) -> np.ndarray:
         """The image ``(d,)`` of a point of the box in the part searched (:meth:`reduced_box`).
@@ -114,16 +124,28 @@ class Symmetry:
         for flips, pivot in zip(self.generators, self.pivots):
             if y[pivot] < 0:
                 y[list(flips)] = -y[list(flips)]
+        period_hi = dict(zip(self.periods, self.period_hi))
+
+        def wrap(a: int) -> None:  # into [hi - 2 pi, hi] by whole turns (upwards only)
+            hi = period_hi[a]
+            if y[a] < hi - 2.0 * math.pi:
+                y[a] = min(y[a] + 2.0 * math.pi * math.ceil((hi - 2.0 * math.pi - y[a]) / (2.0 * math.pi)), hi)
+
         flips = self.turn_flips or ((),) * len(self.turns)
         for a, hi, F in zip(self.turns, self.turn_hi, flips):
+            if a in period_hi:
+                wrap(a)
             if y[a] < hi - math.pi:
                 y[a] = min(y[a] + math.pi, hi)
                 y[list(F)] = -y[list(F)]
+        for a in self.periods:
+            if a not in self.turns:
+                wrap(a)
         return y
 
     def reduced_box(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The part of the box that is searched: every pivot coordinate at least 0, every turned one at least
-        :math:`hi_a - \\pi` (rounded down).
+        :math:`hi_a - \\pi` and every cut one at least :math:`hi_a - 2\\pi` (rounded down).
 
         Parameters
         ----------
@@ -131,9 +153,10 @@ class Symmetry:
             The box ``(d,)`` of the search coordinates [rad].
         """
         lo = np.array(lo, float)
-        lo[list(self.pivots)] = 0.0
-        for a in self.turns:
-            lo[a] = max(float(lo[a]), float(down(np.float64(hi[a] - math.pi))) - 4e-16 * max(1.0, abs(hi[a])))
+        for a in self.pivots:
+            lo[a] = max(float(lo[a]), 0.0)
+        for a, turn in [(a, math.pi) for a in self.turns] + [(a, 2.0 * math.pi) for a in self.periods]:
+            lo[a] = max(float(lo[a]), float(down(np.float64(hi[a] - turn))) - 4e-16 * max(1.0, abs(hi[a])))
         return lo, np.array(hi, float)
 
     def share(self, lo: np.ndarray, hi: np.ndarray) -> float:
@@ -160,6 +183,8 @@ class Symmetry:
         parts += [f"q_{self.joints[a] + 1} -> q_{self.joints[a] + 1} + pi"
                   + (" with q_j -> -q_j for joints " + ", ".join(str(self.joints[f] + 1) for f in F) if F else "")
                   for a, F in zip(self.turns, flips)]
+        if self.periods:
+            parts.append("2 pi periodicity in joints " + ", ".join(str(self.joints[a] + 1) for a in self.periods))
         return (f"searched over {self.share(lo, hi):.3g} of the box's volume by symmetries of the dynamics "
                 f"({'; '.join(parts)}); the rest differs by at most {self.margin:.2e}, added to every bound")
 
@@ -301,8 +326,8 @@ def find_symmetry(tp: TrigPolynomial, layout: np.ndarray, n: int, lo: np.ndarray
 
     A flip may change only coordinates whose box is symmetric about 0
     (``lo == -hi``), so that it maps the box onto itself; a half-turn only a
-    coordinate whose box is wider than :math:`\\pi` (and at most
-    :math:`2\\pi`). The group of flips is grown greedily, the flips tried in
+    coordinate whose box is wider than :math:`\\pi`; an interval wider than
+    :math:`2\\pi` is first cut to :math:`2\\pi` (exact, by periodicity). The group of flips is grown greedily, the flips tried in
     order of margin and one added when every element of the group it
     generates stays within the tolerance; half-turns are added in order of
     margin while the total stays within it.
@@ -329,12 +354,17 @@ def find_symmetry(tp: TrigPolynomial, layout: np.ndarray, n: int, lo: np.ndarray
         them outside the part searched.
     """
     d = tp.d
-    if d == 0 or (1 << (d + n)) > MAX_PAIRS:
+    if d == 0:
         return None
-    expected = _sign_patterns(layout, n)
     width = hi - lo
-    # a half-turn that would take off under 1% of the width is not worth its margin
-    turnable = [a for a in range(d) if 1.01 * math.pi < width[a] <= 2.0 * math.pi]
+    periods = [a for a in range(d) if width[a] > 2.0 * math.pi]
+    if (1 << (d + n)) > MAX_PAIRS:  # too many sign patterns to look for maps: only the exact cuts
+        if not periods:
+            return None
+        return Symmetry((), (), (), (), 0.0, tuple(tp.dims), (), tuple(periods), tuple(float(hi[a]) for a in periods))
+    expected = _sign_patterns(layout, n)
+    # a half-turn that would take off under 1% of the (cut) width is not worth its margin
+    turnable = [a for a in range(d) if 1.01 * math.pi < min(width[a], 2.0 * math.pi)]
     symmetric = [a for a in range(d) if lo[a] == -hi[a] and hi[a] > 0]
     # coordinates a half-turn may flip along: symmetric, and not reduced by a half-turn themselves
     companions = [a for a in symmetric if a not in turnable]
@@ -373,8 +403,9 @@ def find_symmetry(tp: TrigPolynomial, layout: np.ndarray, n: int, lo: np.ndarray
             turns.append(a)
             companion_flips.append(F)
             margin += float(cost)
-    if not basis and not turns:
+    if not basis and not turns and not periods:
         return None
     generators = tuple(tuple(a for a in range(d) if b >> a & 1) for b in basis)
     return Symmetry(generators, tuple(pivots), tuple(turns), tuple(float(hi[a]) for a in turns),
-                    float(margin), tuple(tp.dims), tuple(companion_flips))
+                    float(margin), tuple(tp.dims), tuple(companion_flips), tuple(periods),
+                    tuple(float(hi[a]) for a in periods))

@@ -121,3 +121,41 @@ def test_search_on_the_folded_box_agrees_with_the_whole_box_and_takes_fewer_boxe
     assert folded.enclosure[1] >= whole.enclosure[0] and whole.enclosure[1] >= folded.enclosure[0]
     assert folded.boxes < whole.boxes
     assert "symmetries of the dynamics" in folded.note and "symmetries" not in whole.note
+
+
+def test_ur5_urdf_box_is_cut_by_periodicity_and_folds_within_the_margin_pinocchio() -> None:
+    # UR5 of example-robot-data: most of its URDF limits are +-2 pi, twice a period of the dynamics,
+    # so those intervals are cut to 2 pi exactly (no margin); the shoulder and wrist half-turns halve
+    # two of them again. Pinocchio's eigenvalues of M at 300 seeded configurations of the whole box and
+    # at their images differ by at most the margin.
+    import sys
+    from pathlib import Path
+
+    from feasibility.dynamics import Dynamics
+    from feasibility.robot import Robot
+
+    robots = next((Path(p) / "cmeel.prefix" / "share" / "example-robot-data" / "robots" for p in sys.path
+                   if (Path(p) / "cmeel.prefix" / "share" / "example-robot-data" / "robots").is_dir()), None)
+    if robots is None:
+        pytest.skip("example-robot-data is not installed (pip install '.[test]')")
+    robot = Robot.from_urdf(robots / "ur_description" / "urdf" / "ur5_robot.urdf")
+    dyn = Dynamics.load(robot)
+    box = robot.box("urdf")
+    p = _Builder(dyn, box, None, CertifySettings(), lambda msg: None).eigen(True)
+    tp, layout = p.form
+    wide = [a for a in range(tp.d) if p.hi[a] - p.lo[a] > 2 * math.pi]
+    assert len(wide) >= 3
+    sym = find_symmetry(tp, layout, dyn.n, p.lo, p.hi, tolerance=1e-3)
+    assert set(wide) <= set(sym.periods) and sym.margin < 1e-6
+    assert sym.share(p.lo, p.hi) <= 0.5 ** len(wide)
+    rlo, rhi = sym.reduced_box(p.lo, p.hi)
+    rng = np.random.default_rng(11)
+    dims = list(tp.dims)
+    for _ in range(300):
+        q = np.zeros(dyn.n)
+        q[dims] = rng.uniform(p.lo, p.hi)
+        r = q.copy()
+        r[dims] = sym.fold(q[dims])
+        assert np.all(r[dims] >= rlo) and np.all(r[dims] <= rhi)
+        a, b = (np.linalg.eigvalsh(dyn.numeric("M", x)) for x in (q, r))
+        assert np.max(np.abs(a - b)) <= sym.margin + 1e-12 * np.max(np.abs(a))
