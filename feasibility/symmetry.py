@@ -84,13 +84,6 @@ class Symmetry:
         The coordinate of each generator that no other generator flips.
     turns
         Coordinates reduced by the half-turn :math:`q_a \\to q_a + \\pi`.
-    turn_hi
-        The upper end of the box in each coordinate of ``turns`` [rad].
-    margin
-        Rigorous bound of how much the searched quantity can differ between
-        a point of the box and its image in the part searched.
-    joints
-        The joint (configuration index) of each search coordinate, for messages.
     turn_flips
         For each half-turn, the coordinates flipped with it (symmetric about
         0, neither pivots nor turned; empty for a plain half-turn).
@@ -98,19 +91,23 @@ class Symmetry:
         Coordinates whose interval is wider than :math:`2\\pi`, cut to
         :math:`[hi_a - 2\\pi, hi_a]`: the form is :math:`2\\pi`-periodic in each
         variable, so this map is exact (no margin).
-    period_hi
-        The upper end of the box in each coordinate of ``periods`` [rad].
+    margin
+        Rigorous bound of how much the searched quantity can differ between
+        a point of the box and its image in the part searched.
+    joints
+        The joint (configuration index) of each search coordinate, for messages.
+    hi
+        The upper end of the box in each search coordinate [rad].
     """
 
     generators: tuple[tuple[int, ...], ...]
     pivots: tuple[int, ...]
     turns: tuple[int, ...]
-    turn_hi: tuple[float, ...]
+    turn_flips: tuple[tuple[int, ...], ...]
+    periods: tuple[int, ...]
     margin: float
     joints: tuple[int, ...]
-    turn_flips: tuple[tuple[int, ...], ...] = ()
-    periods: tuple[int, ...] = ()
-    period_hi: tuple[float, ...] = ()
+    hi: tuple[float, ...]
 
     def fold(self, x: np.ndarray) -> np.ndarray:
         """The image ``(d,)`` of a point of the box in the part searched (:meth:`reduced_box`).
@@ -124,19 +121,17 @@ class Symmetry:
         for flips, pivot in zip(self.generators, self.pivots):
             if y[pivot] < 0:
                 y[list(flips)] = -y[list(flips)]
-        period_hi = dict(zip(self.periods, self.period_hi))
 
         def wrap(a: int) -> None:  # into [hi - 2 pi, hi] by whole turns (upwards only)
-            hi = period_hi[a]
+            hi = self.hi[a]
             if y[a] < hi - 2.0 * math.pi:
                 y[a] = min(y[a] + 2.0 * math.pi * math.ceil((hi - 2.0 * math.pi - y[a]) / (2.0 * math.pi)), hi)
 
-        flips = self.turn_flips or ((),) * len(self.turns)
-        for a, hi, F in zip(self.turns, self.turn_hi, flips):
-            if a in period_hi:
+        for a, F in zip(self.turns, self.turn_flips):
+            if a in self.periods:
                 wrap(a)
-            if y[a] < hi - math.pi:
-                y[a] = min(y[a] + math.pi, hi)
+            if y[a] < self.hi[a] - math.pi:
+                y[a] = min(y[a] + math.pi, self.hi[a])
                 y[list(F)] = -y[list(F)]
         for a in self.periods:
             if a not in self.turns:
@@ -179,10 +174,9 @@ class Symmetry:
             The box ``(d,)`` of the search coordinates [rad].
         """
         parts = ["q_j -> -q_j for joints " + ", ".join(str(self.joints[a] + 1) for a in g) for g in self.generators]
-        flips = self.turn_flips or ((),) * len(self.turns)
         parts += [f"q_{self.joints[a] + 1} -> q_{self.joints[a] + 1} + pi"
                   + (" with q_j -> -q_j for joints " + ", ".join(str(self.joints[f] + 1) for f in F) if F else "")
-                  for a, F in zip(self.turns, flips)]
+                  for a, F in zip(self.turns, self.turn_flips)]
         if self.periods:
             parts.append("2 pi periodicity in joints " + ", ".join(str(self.joints[a] + 1) for a in self.periods))
         return (f"searched over {self.share(lo, hi):.3g} of the box's volume by symmetries of the dynamics "
@@ -240,9 +234,9 @@ def _flip_margins(tp: TrigPolynomial, layout: np.ndarray, expected: np.ndarray) 
                      for t in bits])
 
 
-def _turn_margins(tp: TrigPolynomial, layout: np.ndarray, expected: np.ndarray,
+def _turn_margins(tp: TrigPolynomial, layout: np.ndarray, expected: np.ndarray, coords: list[int],
                   companions: list[int]) -> tuple[np.ndarray, list[tuple[int, ...]], np.ndarray]:
-    """The margin ``(d,)`` of the best half-turn of each search coordinate, and the flips that go with it.
+    """The margin ``(d,)`` of the best half-turn of each of ``coords`` (inf elsewhere), and the flips with it.
 
     The map is :math:`q_a \\to q_a + \\pi` together with :math:`q_f \\to -q_f` for
     ``f`` in a subset of ``companions`` (other than ``a``; the empty subset is
@@ -257,7 +251,7 @@ def _turn_margins(tp: TrigPolynomial, layout: np.ndarray, expected: np.ndarray,
     margins = np.full(d, math.inf)
     plain = np.full(d, math.inf)
     best: list[tuple[int, ...]] = [()] * d
-    for a in range(d):
+    for a in coords:
         # classes: sine or not in every variable (bits), and the parity of the frequency in q_a
         x = np.moveaxis(mag, a + 1, -1)
         k = np.array([0] + [j for j in range(1, tp.K[a] + 1) for _ in (0, 1)])
@@ -361,17 +355,14 @@ def find_symmetry(tp: TrigPolynomial, layout: np.ndarray, n: int, lo: np.ndarray
     if (1 << (d + n)) > MAX_PAIRS:  # too many sign patterns to look for maps: only the exact cuts
         if not periods:
             return None
-        return Symmetry((), (), (), (), 0.0, tuple(tp.dims), (), tuple(periods), tuple(float(hi[a]) for a in periods))
+        return Symmetry((), (), (), (), tuple(periods), 0.0, tuple(tp.dims), tuple(float(x) for x in hi))
     expected = _sign_patterns(layout, n)
     # a half-turn that would take off under 1% of the (cut) width is not worth its margin
     turnable = [a for a in range(d) if 1.01 * math.pi < min(width[a], 2.0 * math.pi)]
     symmetric = [a for a in range(d) if lo[a] == -hi[a] and hi[a] > 0]
     # coordinates a half-turn may flip along: symmetric, and not reduced by a half-turn themselves
     companions = [a for a in symmetric if a not in turnable]
-    if turnable:
-        turn_margin, turn_flips, plain_margin = _turn_margins(tp, layout, expected, companions)
-    else:
-        turn_margin, turn_flips, plain_margin = np.full(d, math.inf), [()] * d, np.full(d, math.inf)
+    turn_margin, turn_flips, plain_margin = _turn_margins(tp, layout, expected, turnable, companions)
     turn_candidates = sorted((a for a in turnable if turn_margin[a] <= tolerance), key=lambda a: turn_margin[a])
     group = {0}
     flip_margin = np.zeros(1)
@@ -406,6 +397,5 @@ def find_symmetry(tp: TrigPolynomial, layout: np.ndarray, n: int, lo: np.ndarray
     if not basis and not turns and not periods:
         return None
     generators = tuple(tuple(a for a in range(d) if b >> a & 1) for b in basis)
-    return Symmetry(generators, tuple(pivots), tuple(turns), tuple(float(hi[a]) for a in turns),
-                    float(margin), tuple(tp.dims), tuple(companion_flips), tuple(periods),
-                    tuple(float(hi[a]) for a in periods))
+    return Symmetry(generators, tuple(pivots), tuple(turns), tuple(companion_flips), tuple(periods), float(margin),
+                    tuple(tp.dims), tuple(float(x) for x in hi))
