@@ -1,20 +1,30 @@
-"""How large a box the one-box bound of M_ can prove, robot by robot and method by method.
+"""How large a box the one-box bound of a certified search can set aside, robot by robot and method by method.
 
-``python benchmarks/box_radius.py [--robots fr3] [--radii 0.05,0.1,0.2,0.3] [--boxes 20] [--fraction 0.5]
+``python benchmarks/box_radius.py [--robots fr3] [--bound M_min] [--radii 0.05,0.1,0.2,0.3] [--boxes 20]
 [--seed 1]``
 
 For each robot (the paper's box for the paper's robots) and each radius it
-draws ``--boxes`` seeded box centres in the searched coordinates of
-:math:`\\underline M` (:mod:`feasibility.certified`), gives every box that
-half-width in every coordinate, and bounds :math:`-\\lambda_{\\min}(M)` on it
-once, without branching, with the default settings (``loewner``: the pure
-second-order terms in the Loewner order) and without the Loewner bound
-(``centred``). It prints the median bound, the float value at the centres, and
-the share of boxes on which the bound proves :math:`\\lambda_{\\min}` at least
-``--fraction`` times the smallest value found at the centres: a search whose
-boxes must be that small to be set aside needs about
-:math:`\\prod_i w_i / (2r)` of them, :math:`w_i` the widths of the box. The
-bounds are rigorous; the shares are a property of the method on that robot.
+draws ``--boxes`` seeded boxes inside the box, in the searched coordinates of
+the bound (``M_min``, ``M_max``, ``C_max`` or ``G_max`` of
+:mod:`feasibility.certified`), each of that half-width in every coordinate (a
+coordinate narrower than that is taken whole). It bounds the maximised
+quantity (:math:`-\\lambda_{\\min}(M)` for ``M_min``) on each box once, as the
+search would, without branching and without the symmetries: with the default
+settings, and on ``M_min`` and ``M_max`` also without the Loewner bound of the
+pure second-order terms (``centred``).
+
+The reference value ``L`` is the attained value of
+:func:`feasibility.bounds.compute_bounds` (local optimisation: a lower
+estimate of the supremum), or the float value at a box centre where that is
+larger. It prints the median bound and the share of boxes whose bound is at
+most the set-aside threshold of the bound's target gap, :math:`L + g|L|` with
+:math:`g` from :data:`feasibility.certified.TARGET_GAPS` (for ``M_min``: a proven
+:math:`\\lambda_{\\min}` of half the attained value). A search whose boxes must be
+that small to be set aside needs about :math:`\\prod_i w_i / (2r)` of them,
+:math:`w_i` the widths of the box (the last column). A bound already below the
+threshold is not sharpened further, so the medians there are looser than the
+search can make them. The bounds are rigorous; the shares are a property of
+the method on that robot.
 """
 
 from __future__ import annotations
@@ -26,37 +36,50 @@ import warnings
 
 import numpy as np
 
-from feasibility.certified import CertifySettings, _Builder
+from feasibility.bounds import compute_bounds
+from feasibility.certified import TARGET_GAPS, CertifySettings, _Builder
 from feasibility.dynamics import Dynamics
 from feasibility.paper.boxes import box_for
 from feasibility.robot import Robot
 
-METHODS = {"loewner": CertifySettings(), "centred": CertifySettings(loewner=())}
+METHODS = {"default": CertifySettings(symmetries=False), "centred": CertifySettings(symmetries=False, loewner=())}
+BOUNDS = ("M_min", "M_max", "C_max", "G_max")
 
 
-def run_robot(name: str, radii: list[float], boxes: int, fraction: float, seed: int) -> list[tuple]:
-    """Rows ``(robot, method, radius, median bound, median value, share proven, boxes needed)``."""
+def _problem(builder: _Builder, bound: str):
+    if bound in ("M_min", "M_max"):
+        return builder.eigen(bound == "M_max")
+    return builder.coriolis() if bound == "C_max" else builder.gravity()
+
+
+def run_robot(name: str, bound: str, radii: list[float], boxes: int, seed: int) -> list[tuple]:
+    """Rows ``(robot, method, radius, median bound, reference value, share set aside, boxes of that size)``."""
     robot = Robot.from_name(name)
     dyn = Dynamics.load(robot)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the paper's box against the description's limits: reported elsewhere
         box = box_for(robot)
+    attained = getattr(compute_bounds(dyn, box), bound).value
+    reference = -attained if bound == "M_min" else attained  # of the maximised quantity
     rows = []
-    for method, settings in METHODS.items():
-        problem = _Builder(dyn, box, None, settings, lambda msg: None).eigen(False)
+    methods = list(METHODS) if bound in ("M_min", "M_max") else ["default"]
+    for method in methods:
+        problem = _problem(_Builder(dyn, box, None, METHODS[method], lambda msg: None), bound)
         quantity = problem.quantity
         rng = np.random.default_rng(seed)
-        widths = problem.hi - problem.lo
+        lo, hi = quantity.roots(problem.lo, problem.hi)[0]
+        widths = hi - lo
         for r in radii:
-            centres = problem.lo + widths * rng.random((boxes, quantity.d))
-            radius = np.full((boxes, quantity.d), r)
-            values = quantity.value(centres)  # -lambda_min at the centres
-            target = fraction * float(np.max(values))  # -fraction * (smallest lambda_min found)
-            ub, _ = quantity.upper(centres, radius, threshold=target)
+            # boxes inside the box: a coordinate narrower than 2r is taken whole
+            radius = np.minimum(np.full((boxes, quantity.d), r), 0.5 * widths)
+            centres = lo + radius + (widths - 2.0 * radius) * rng.random((boxes, quantity.d))
+            values = quantity.value(centres)
+            L = float(max(reference, np.max(values)))
+            threshold = L + TARGET_GAPS[bound] * abs(L)
+            ub, _ = quantity.upper(centres, radius, threshold, values)  # as the search calls it
             need = math.prod(max(1.0, w / (2.0 * r)) for w in widths)
-            rows.append((robot.name, method, r, float(np.median(ub)), float(np.median(values)),
-                         float(np.mean(ub <= target)), need))
-            print(f"{robot.name} {method} r={r:g}: share {rows[-1][5]:.2f}", flush=True)
+            rows.append((robot.name, method, r, float(np.median(ub)), L, float(np.mean(ub <= threshold)), need))
+            print(f"{robot.name} {bound} {method} r={r:g}: share {rows[-1][5]:.2f}", flush=True)
     return rows
 
 
@@ -64,9 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print its table."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--robots", default="fr3")
+    parser.add_argument("--bound", default="M_min", choices=BOUNDS)
     parser.add_argument("--radii", default="0.05,0.1,0.2,0.3", help="comma-separated half-widths [rad]")
     parser.add_argument("--boxes", type=int, default=20, help="boxes per radius")
-    parser.add_argument("--fraction", type=float, default=0.5, help="share of the smallest eigenvalue to prove")
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args(argv)
     try:
@@ -77,18 +100,17 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--radii: {args.radii!r}: give positive half-widths")
     if args.boxes < 1:
         parser.error(f"--boxes: {args.boxes}: give at least 1")
-    if not 0 < args.fraction < 1:
-        parser.error(f"--fraction: {args.fraction}: give a number between 0 and 1")
     rows = []
     for name in args.robots.split(","):
-        rows += run_robot(name, radii, args.boxes, args.fraction, args.seed)
+        rows += run_robot(name, args.bound, radii, args.boxes, args.seed)
     print()
-    print(f"{'robot':8s} {'method':8s} {'radius':>7s} {'median bound':>13s} {'median value':>13s} "
-          f"{'proven':>7s} {'boxes of that size':>19s}")
-    for robot, method, r, ub, val, share, need in rows:
-        print(f"{robot:8s} {method:8s} {r:7.3g} {ub:13.3e} {val:13.3e} {share:7.2f} {need:19.3g}")
-    print("bound, value: of -lambda_min(M) [kg m^2]; proven: share of boxes whose bound proves "
-          f"lambda_min >= {args.fraction:g} x the smallest value at the centres")
+    print(f"{'robot':8s} {'bound':6s} {'method':8s} {'radius':>7s} {'median bound':>13s} {'reference':>13s} "
+          f"{'set aside':>9s} {'boxes of that size':>19s}")
+    for robot, method, r, ub, L, share, need in rows:
+        print(f"{robot:8s} {args.bound:6s} {method:8s} {r:7.3g} {ub:13.3e} {L:13.3e} {share:9.2f} {need:19.3g}")
+    gap = TARGET_GAPS[args.bound]
+    print(f"bound, reference: of the maximised quantity (-lambda_min(M) for M_min); set aside: share of boxes "
+          f"whose bound is at most reference + {gap:g} |reference|")
     return 0
 
 
