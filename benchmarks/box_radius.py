@@ -24,7 +24,8 @@ that small to be set aside needs about :math:`\\prod_i w_i / (2r)` of them,
 :math:`w_i` the widths of the box (the last column). A bound already below the
 threshold is not sharpened further, so the medians there are looser than the
 search can make them. The bounds are rigorous; the shares are a property of
-the method on that robot.
+the method on that robot. A :math:`\\overline C` searched over velocity
+directions as well (few joints) is not covered.
 """
 
 from __future__ import annotations
@@ -66,8 +67,13 @@ def run_robot(name: str, bound: str, radii: list[float], boxes: int, seed: int) 
     for method in methods:
         problem = _problem(_Builder(dyn, box, None, METHODS[method], lambda msg: None), bound)
         quantity = problem.quantity
+        roots = quantity.roots(problem.lo, problem.hi)
+        if len(roots) != 1 or quantity.d != problem.lo.size:
+            print(f"{robot.name} {bound}: searched over velocity directions too ({quantity.method}); "
+                  "not covered by this benchmark", flush=True)
+            return rows
         rng = np.random.default_rng(seed)
-        lo, hi = quantity.roots(problem.lo, problem.hi)[0]
+        lo, hi = roots[0]
         widths = hi - lo
         for r in radii:
             # boxes inside the box: a coordinate narrower than 2r is taken whole
