@@ -1385,7 +1385,13 @@ def _upper_triangle_index(n: int) -> np.ndarray:
     return np.array([[tri[(min(i, j), max(i, j))] for j in range(n)] for i in range(n)])
 
 
-def _christoffel(tpM: TrigPolynomial, n: int) -> tuple[TrigPolynomial, np.ndarray]:
+#: Contraction cost (:meth:`feasibility.interval.TrigPolynomial.contraction_cost`, order 4) of the Christoffel
+#: symbols above which they are contracted through M: measured faster on FR3 (3.3 against 6.8 ms a box, cost
+#: 2.3e8) and iiwa14 (0.91 against 1.05 ms, 2.6e7), slower on UR5e (0.35 against 0.27 ms, 1.6e6)
+CONTRACT_THROUGH_MIN = 10_000_000
+
+
+def _christoffel(tpM: TrigPolynomial, n: int, through: bool = True) -> tuple[TrigPolynomial, np.ndarray]:
     """Christoffel symbols :math:`\\Gamma_{ijk}` (:math:`j \\le k`) of :math:`M` as one trigonometric polynomial.
 
     .. math::
@@ -1393,6 +1399,10 @@ def _christoffel(tpM: TrigPolynomial, n: int) -> tuple[TrigPolynomial, np.ndarra
         \\Gamma_{ijk} = \\tfrac12(\\partial_k M_{ij} + \\partial_j M_{ik} - \\partial_i M_{jk})
 
     Returns the polynomial and the ``(k, i, j)`` index of :math:`(C_k)_{ij} = \\Gamma_{i,\\min(j,k),\\max(j,k)}`.
+    With ``through``, where the contraction of the symbols themselves costs
+    more than :data:`CONTRACT_THROUGH_MIN`, their derivatives at box centres
+    are contracted through ``tpM`` instead
+    (:meth:`feasibility.interval.TrigPolynomial.contract_through`).
     """
     tri = _upper_triangle_index(n)
     pos = {q: a for a, q in enumerate(tpM.dims)}
@@ -1408,6 +1418,7 @@ def _christoffel(tpM: TrigPolynomial, n: int) -> tuple[TrigPolynomial, np.ndarra
         return zero, zero, float(tpM.constant_dims.get(m, 0) * tpM.tau[o])
 
     keys, mids, rads, taus = [], [], [], []
+    weights, axes, outputs = [], [], []  # the same sum, term by term, for the contraction through M
     for i in range(n):
         for j in range(n):
             for k in range(j, n):
@@ -1416,7 +1427,14 @@ def _christoffel(tpM: TrigPolynomial, n: int) -> tuple[TrigPolynomial, np.ndarra
                 mids.append(0.5 * ((A + B) - Cm))
                 rads.append(SAFE * (0.5 * (rA + rB + rC) + _U * (np.abs(A) + np.abs(B) + np.abs(Cm))) + TINY)
                 taus.append(SAFE * 0.5 * (tA + tB + tC) + TINY)
+                terms = ((0.5, k, tri[i, j]), (0.5, j, tri[i, k]), (-0.5, i, tri[j, k]))
+                weights.append([wt if m in pos else 0.0 for wt, m, _ in terms])
+                axes.append([pos.get(m, 0) for _, m, _ in terms])
+                outputs.append([o for _, _, o in terms])
     tp = TrigPolynomial.from_coefficients(np.array(mids), np.array(rads), np.array(taus), tpM.K, tpM.dims, tpM.n_in)
+    if through and tp.contraction_cost(4) > CONTRACT_THROUGH_MIN:
+        # derivatives at the box centres from M's contraction, one order up: 28 outputs instead of 196 on 7 joints
+        tp.contract_through(tpM, np.array(weights), np.array(axes), np.array(outputs))
     index = {key: a for a, key in enumerate(keys)}
     slices = np.array([[[index[(i, min(j, k), max(j, k))] for j in range(n)] for i in range(n)] for k in range(n)])
     return tp, slices

@@ -1369,6 +1369,9 @@ class TrigPolynomial:
         # terms (whatever the summation order), d products per term, basis errors
         self._L = int(np.prod([len(k) for k in self.kvec])) + 6 * d + 8
         self._grouping_cache: tuple[list[tuple[np.ndarray, tuple[int, ...], np.ndarray]], np.ndarray] | None = None
+        #: the derivative form this polynomial is contracted through (:meth:`contract_through`), or None
+        self._through: tuple["TrigPolynomial", np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._errors_cache: dict[int, dict[tuple[int, ...], np.ndarray]] = {}
 
     def _mag_moments_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
         """:math:`K_\\beta = \\sum_\\alpha |a_\\alpha| \\prod_m k_m^{\\beta_m}` for :math:`|\\beta| \\le` order (rounding and remainder bounds)."""
@@ -1588,11 +1591,118 @@ class TrigPolynomial:
             self._grouping_cache = (groups, np.abs(self.mid - kept))
         return self._grouping_cache
 
+    def contraction_cost(self, order: int) -> int:
+        """Floats multiplied in the first products of the grouped contraction to a derivative order.
+
+        A measure of the cost of :meth:`taylor_model`'s contraction (not of a
+        contraction through a source), for choosing between ways to evaluate.
+
+        Parameters
+        ----------
+        order
+            Highest total order of the derivatives contracted.
+        """
+        return sum(sub.size * len(_multi_indices(len(axes), order)) for _, axes, sub in self._groups() if axes)
+
+    def contract_through(self, source: "TrigPolynomial", weights: np.ndarray, axes: np.ndarray,
+                         outputs: np.ndarray) -> None:
+        """Evaluate this polynomial's derivatives from those of ``source``, of which it is a sum of first derivatives.
+
+        Parameters
+        ----------
+        source
+            A polynomial in the same variables (:attr:`dims`, :attr:`K`).
+        weights, axes, outputs
+            ``(m, T)``: output ``o`` of this polynomial is
+            :math:`\\sum_t w_{ot}\\,\\partial_{a_{ot}} s_{p_{ot}}` up to its coefficient
+            radii: ``weights`` :math:`w`, ``axes`` :math:`a` (positions in :attr:`dims`)
+            and ``outputs`` :math:`p` of ``source``. A term whose weight is 0 is unused.
+
+        Notes
+        -----
+        The derivatives of order :math:`\\le p` at the box centres then come from the
+        contraction of ``source`` to order :math:`p + 1`. Where ``source`` has
+        fewer outputs than this polynomial (the Christoffel symbols of
+        :math:`M`: 196 from 28 on a 7-joint arm), that contraction is the
+        cheaper one. The polynomial :math:`P` the combination evaluates is the
+        combination of ``source``'s coefficient midpoints. This polynomial's
+        coefficient radii must bound its distance from :math:`P`, as they bound
+        the exact function's. Its own coefficients still give the remainder
+        moments. The float error of a derivative is
+        :math:`\\sum_t |w_t|\\,((\\gamma_s + \\gamma_2(1 + \\gamma_s)) K^s_{\\beta + e_{a_t}} + L^s_{\\beta + e_{a_t}})`,
+        with :math:`\\gamma_s` and :math:`K^s` the rounding factor and magnitude moments of
+        ``source`` (its contraction) and :math:`L^s` the moments of the coefficients
+        its grouped contraction leaves out. The :math:`\\gamma_2` term covers the
+        two float additions of the combination, whose terms are each at most
+        :math:`(1 + \\gamma_s) K^s`.
+        """
+        weights, axes, outputs = (np.asarray(a) for a in (weights, axes, outputs))
+        if weights.shape != (self.m, weights.shape[1]) or axes.shape != weights.shape or outputs.shape != weights.shape:
+            raise ValueError(f"weights, axes and outputs must all be ({self.m}, T); got "
+                             f"{weights.shape}, {axes.shape}, {outputs.shape}")
+        if list(source.dims) != list(self.dims) or list(source.K) != list(self.K):
+            raise ValueError("contract_through: the source must have the same variables and degrees")
+        used = weights != 0
+        if np.any(used & ((axes < 0) | (axes >= self.d) | (outputs < 0) | (outputs >= source.m))):
+            raise ValueError("contract_through: an axis or source output is out of range")
+        self._through = (source, weights.astype(float), np.where(used, axes, 0).astype(int),
+                         np.where(used, outputs, 0).astype(int))
+        self._errors_cache = {}
+
+    def _contract_through(self, centre: np.ndarray, order: int) -> dict[tuple[int, ...], np.ndarray]:
+        """:meth:`_contract` by way of the source's contraction (:meth:`contract_through`)."""
+        source, w, axes, outputs = self._through
+        S = source._contract(centre, order + 1)
+        N, d, ms = centre.shape[0], self.d, source.m
+        unit = np.eye(d, dtype=int)
+        flat = axes * ms + outputs  # (m, T): the column of term t in the stacked first derivatives
+        out = {}
+        for beta in _multi_indices(d, order):
+            X = np.stack([S[tuple(np.array(beta) + unit[a])] for a in range(d)], axis=1).reshape(N, d * ms)
+            acc = w[None, :, 0] * X[:, flat[:, 0]]
+            for t in range(1, w.shape[1]):
+                acc = acc + w[None, :, t] * X[:, flat[:, t]]
+            out[beta] = acc
+        return out
+
+    def _errors_to(self, order: int) -> dict[tuple[int, ...], np.ndarray]:
+        """Bounds ``{beta: (m,)}`` of the distance of the contracted derivatives from the exact ones, :math:`|\\beta| \\le` order.
+
+        The coefficient radii (and what the grouped contraction leaves out) and
+        the float rounding; through a source, as in :meth:`contract_through`.
+        """
+        if order not in self._errors_cache:
+            if self._through is None:
+                mag, rad = self._mag_moments_to(order), self._rad_moments_to(order)
+                g = _gamma_f(self._L)
+                self._errors_cache[order] = {beta: rad[beta] + g * mag[beta] for beta in rad}
+            else:
+                source, w, axes, outputs = self._through
+                own = self._moments(self.rad, order)
+                smag = source._mag_moments_to(order + 1)
+                sleft = source._moments(source._grouping()[1], order + 1)
+                gs = _gamma_f(source._L)
+                factor = gs + _gamma_f(2) * (1.0 + gs)
+                unit = np.eye(self.d, dtype=int)
+                errs = {}
+                for beta, r in own.items():
+                    e = r.copy()
+                    for t in range(w.shape[1]):
+                        shifted = [tuple(np.array(beta) + unit[a]) for a in range(self.d)]
+                        K = np.stack([smag[b] for b in shifted])  # (d, ms)
+                        L = np.stack([sleft[b] for b in shifted])
+                        e = e + np.abs(w[:, t]) * (factor * K[axes[:, t], outputs[:, t]] + L[axes[:, t], outputs[:, t]])
+                    errs[beta] = SAFE * e + TINY
+                self._errors_cache[order] = errs
+        return self._errors_cache[order]
+
     def _contract(self, centre: np.ndarray, order: int = 2) -> dict[tuple[int, ...], np.ndarray]:
         """Float derivatives ``{beta: (N, m)}`` at the centres for :math:`|\\beta| \\le` order, of the grouped coefficients."""
         N, d = centre.shape[0], self.d
         if d == 0:
             return {(): np.broadcast_to(self.mid, (N, self.m)).copy()}
+        if self._through is not None:
+            return self._contract_through(centre, order)
         groups = self._groups()
         dense = (not self.group_outputs or self.mid.size < self.group_min_size
                  or (len(groups) == 1 and len(groups[0][1]) == d))
@@ -1687,12 +1797,11 @@ class TrigPolynomial:
             raise ValueError(f"centre_order must be at least 3, got {centre_order}")
         top = centre_order if third else 2
         T = self._contract(centre, top)
-        mag, rad = self._mag_moments_to(top + 1), self._rad_moments_to(top)
-        g_err = _gamma_f(self._L)
+        errs = self._errors_to(top)  # coefficient radii and float rounding of each derivative
         e = np.broadcast_to(self.tau, (N, m)).copy()
         zero = (0,) * d
         f0 = T[zero]
-        e += rad[zero] + g_err * mag[zero]
+        e += errs[zero]
         g = np.empty((N, m, d))
         H = np.empty((N, m, d, d))
         share = np.zeros((N, m, d))
@@ -1700,12 +1809,12 @@ class TrigPolynomial:
         for i in range(d):
             bi = tuple(unit[i])
             g[:, :, i] = T[bi]
-            e_i = (rad[bi] + g_err * mag[bi]) * radius[:, None, i]
+            e_i = errs[bi] * radius[:, None, i]
             e += e_i
             for j in range(i, d):
                 bij = tuple(unit[i] + unit[j])
                 H[:, :, i, j] = H[:, :, j, i] = T[bij]
-                err_ij = rad[bij] + g_err * mag[bij]
+                err_ij = errs[bij]
                 w = (0.5 if i == j else 1.0) * err_ij * radius[:, None, i] * radius[:, None, j]
                 e += w
         # second-order part: diagonal terms H_ii d_i^2 / 2 in [0, H_ii r_i^2 / 2], centred
@@ -1740,7 +1849,7 @@ class TrigPolynomial:
         if centre_betas:
             plan = _centre_plan(centre_betas, mixed, economize)
             Tc = np.stack([T[beta] for beta in centre_betas])  # (P, N, m)
-            err = np.stack([rad[beta] + g_err * mag[beta] for beta in centre_betas])  # (P, m)
+            err = np.stack([errs[beta] for beta in centre_betas])  # (P, m)
             absT = np.abs(Tc)
             full = np.prod(radius[None, :, :] ** plan.exps[:, None, :], axis=2)  # (P, N): r^beta
             main = plan.main_factor[:, None] * np.prod(radius[None, :, :] ** plan.main_exps[:, None, :], axis=2)

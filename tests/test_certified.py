@@ -24,6 +24,7 @@ from feasibility.certified import (
     CertifiedBound,
     CertifySettings,
     _Builder,
+    _christoffel,
     _hopm,
     _vertex_offsets,
     _psd_part,
@@ -442,6 +443,31 @@ def test_box_bounds_hold_for_dense_samples_of_each_box(robot: str) -> None:
             x = centre[i] + radius[i] * rng.uniform(-1, 1, (3000, q.d))
             vals = q.value(x)
             assert np.all(vals <= ub[i]), (robot, q.name, float(vals.max()), float(ub[i]))
+
+
+def test_christoffel_symbols_contracted_through_m_match_their_own_contraction_on_iiwa14() -> None:
+    # iiwa14's Christoffel symbols are contracted through M (their contraction costs more than
+    # CONTRACT_THROUGH_MIN); on seeded boxes of half-width 0.3 rad their Taylor models (as the C_max search
+    # builds them) agree with those of the symbols' own coefficients, an independent evaluation: centre
+    # values within the two models' bounds, gradients and mixed terms to 1e-12 of the largest entry,
+    # bounds within 1%. The search's soundness with them: test_box_bounds_hold_for_dense_samples_of_each_box.
+    dyn = load_dynamics("iiwa14")
+    build = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(), lambda msg: None)
+    tpM = build.mass_form()
+    through, index = _christoffel(tpM, dyn.n)
+    own, index_own = _christoffel(tpM, dyn.n, through=False)
+    assert through._through is not None and own._through is None
+    np.testing.assert_array_equal(index, index_own)
+    lo = np.asarray(box_for(dyn.robot).theta_min)[tpM.dims] + 0.3
+    hi = np.asarray(box_for(dyn.robot).theta_max)[tpM.dims] - 0.3
+    centre = np.random.default_rng(11).uniform(lo, hi, (16, tpM.d))
+    radius = np.full_like(centre, 0.3)
+    A = through.taylor_model(centre, radius, mixed=True, third=True, centre_order=4)
+    B = own.taylor_model(centre, radius, mixed=True, third=True, centre_order=4)
+    scale = float(np.abs(B.c).max())
+    assert np.all(np.abs(A.c - B.c) <= A.e + B.e)
+    assert np.abs(A.g - B.g).max() <= 1e-12 * scale and np.abs(A.h - B.h).max() <= 1e-12 * scale
+    np.testing.assert_allclose(A.e, B.e, rtol=1e-2)
 
 
 def test_fourth_order_at_the_centre_tightens_wide_boxes_of_fr3_mass_matrix() -> None:

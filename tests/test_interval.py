@@ -461,6 +461,78 @@ def test_trig_taylor_model_with_triple_products_encloses_values_mpmath() -> None
             assert abs(val - lin) <= mp(A.e[i, 0])
 
 
+# g0 = d0 f0 + d1 f1 / 2, g1 = -d1 f0, g2 = d0 f1 / 2 - d1 f1 / 2 + d1 f0, of the outputs f of _trig_function
+_THROUGH_W = np.array([[1.0, 0.5, 0.0], [-1.0, 0.0, 0.0], [0.5, -0.5, 1.0]])
+_THROUGH_AXES = np.array([[0, 1, 0], [1, 0, 0], [0, 1, 1]])
+_THROUGH_OUT = np.array([[0, 1, 0], [0, 0, 0], [1, 1, 0]])
+
+
+def _derivative_sums(source: TrigPolynomial) -> TrigPolynomial:
+    """The sums of first derivatives above as a polynomial whose radii cover its float coefficients."""
+    dF = [source.derivative(a) for a in range(source.d)]
+    mids, rads, taus = [], [], []
+    for w, a, o in zip(_THROUGH_W, _THROUGH_AXES, _THROUGH_OUT):
+        parts = [(wt, dF[ax].mid[out], dF[ax].rad[out], dF[ax].tau[out]) for wt, ax, out in zip(w, a, o) if wt]
+        mid = sum(wt * m for wt, m, _, _ in parts)
+        mids.append(mid)
+        rads.append(iv.SAFE * (sum(abs(wt) * r for wt, _, r, _ in parts)
+                               + 4 * 2.0**-53 * sum(abs(wt) * np.abs(m) for wt, m, _, _ in parts)) + 1e-300)
+        taus.append(iv.SAFE * sum(abs(wt) * t for wt, _, _, t in parts) + 1e-300)
+    return TrigPolynomial.from_coefficients(np.array(mids), np.array(rads), np.array(taus), source.K, source.dims,
+                                            source.n_in)
+
+
+@pytest.mark.parametrize("diagonal", [False, True])
+def test_taylor_model_contracted_through_a_source_encloses_values_mpmath(diagonal: bool) -> None:
+    # Sums of first derivatives of _trig_function's outputs, their derivatives at the box centres
+    # taken from the source's contraction one order up (contract_through): the models, to the fourth
+    # order at the centre, hold against the closed-form derivatives in mpmath at random points and
+    # vertices of each box, and agree with the models of the same polynomial contracted itself
+    # (an independent evaluation) to within the two models' bounds.
+    source = TrigPolynomial(_trig_function(), dims=[0, 1])
+    tp, plain = _derivative_sums(source), _derivative_sums(source)
+    tp.contract_through(source, _THROUGH_W, _THROUGH_AXES, _THROUGH_OUT)
+    rng = np.random.default_rng(RNG_SEED + 21)
+    c = rng.uniform(-3, 3, (30, 2))
+    rad = rng.uniform(0, 0.5, (30, 2))
+    rad[:10] = 0.0  # points: only the coefficient radii and the float errors of the contraction count
+    A = tp.taylor_model(c, rad, mixed=True, third=True, diagonal=diagonal, centre_order=4)
+    B = plain.taylor_model(c, rad, mixed=True, third=True, diagonal=diagonal, centre_order=4)
+    assert np.all(np.abs(A.c - B.c) <= A.e + B.e)
+    np.testing.assert_allclose(A.g, B.g, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(A.e, B.e, rtol=0.05)
+
+    def ref(x0, x1):
+        d0f0 = -2 * mpmath.sin(x0) + mpmath.mpf(0.5) * mpmath.sin(2 * x1) * mpmath.sin(x0)
+        d1f0 = -mpmath.cos(2 * x1) * mpmath.cos(x0) - mpmath.cos(x1) * mpmath.sin(x1) / 2
+        d0f1, d1f1 = mpmath.cos(x0) * mpmath.sin(x1), mpmath.sin(x0) * mpmath.cos(x1)
+        return [d0f0 + d1f1 / 2, -d1f0, d0f1 / 2 - d1f1 / 2 + d1f0]
+
+    vertices = [np.array(v, float) for v in itertools.product((-1, 1), repeat=2)]
+    for i in range(30):
+        for u in [rng.uniform(-1, 1, 2) for _ in range(15)] + vertices:
+            d = rad[i] * u
+            vals = ref(mp(c[i, 0] + d[0]), mp(c[i, 1] + d[1]))
+            for k in range(3):
+                lin = (mp(A.c[i, k]) + mp(A.g[i, k, 0]) * mp(d[0]) + mp(A.g[i, k, 1]) * mp(d[1])
+                       + mp(A.h[i, k, 0, 1]) * mp(d[0]) * mp(d[1]))
+                if diagonal:
+                    lin += (mp(A.q[i, k, 0]) * mp(d[0]) ** 2 + mp(A.q[i, k, 1]) * mp(d[1]) ** 2) / 2
+                assert abs(vals[k] - lin) <= mp(A.e[i, k])
+
+
+def test_contract_through_rejects_mismatched_terms_and_sources() -> None:
+    source = TrigPolynomial(_trig_function(), dims=[0, 1])
+    tp = _derivative_sums(source)
+    with pytest.raises(ValueError, match=r"weights, axes and outputs must all be \(3, T\)"):
+        tp.contract_through(source, _THROUGH_W[:2], _THROUGH_AXES[:2], _THROUGH_OUT[:2])
+    with pytest.raises(ValueError, match="out of range"):
+        tp.contract_through(source, _THROUGH_W, _THROUGH_AXES + 2, _THROUGH_OUT)
+    other = TrigPolynomial(_trig_function(), dims=[1, 0])
+    with pytest.raises(ValueError, match="same variables and degrees"):
+        tp.contract_through(other, _THROUGH_W, _THROUGH_AXES, _THROUGH_OUT)
+
+
 def test_trig_taylor_model_rejects_a_centre_order_below_three() -> None:
     tp = TrigPolynomial(_trig_function(), dims=[0, 1])
     with pytest.raises(ValueError, match="centre_order must be at least 3, got 2"):
