@@ -311,16 +311,22 @@ def test_trig_taylor_model_encloses_values_mpmath(mixed: bool, third: bool, diag
         return (mpmath.mpf(1.5) + 2 * mpmath.cos(q0) - mpmath.mpf(0.5) * mpmath.sin(2 * q1) * mpmath.cos(q0)
                 + mpmath.cos(q1) ** 2 / 4, mpmath.sin(q0) * mpmath.sin(q1) - 3)
 
+    _assert_encloses_2d(A, c, rad, ref, rng)
+
+
+def _assert_encloses_2d(A, c: np.ndarray, rad: np.ndarray, ref, rng: np.random.Generator) -> None:
+    """The two-variable model ``A`` holds against ``ref`` (mpmath, a list of outputs) at 15 random
+    points and the 4 vertices of each box: c + g d (+ h01 d0 d1) (+ (q0 d0^2 + q1 d1^2) / 2) +- e."""
     vertices = [np.array(v, float) for v in itertools.product((-1, 1), repeat=2)]
-    for i in range(40):
+    for i in range(c.shape[0]):
         for u in [rng.uniform(-1, 1, 2) for _ in range(15)] + vertices:
             d = rad[i] * u
             vals = ref(mp(c[i, 0] + d[0]), mp(c[i, 1] + d[1]))
-            for k in range(2):
+            for k in range(A.c.shape[1]):
                 lin = mp(A.c[i, k]) + mp(A.g[i, k, 0]) * mp(d[0]) + mp(A.g[i, k, 1]) * mp(d[1])
-                if mixed:
+                if A.h is not None:
                     lin += mp(A.h[i, k, 0, 1]) * mp(d[0]) * mp(d[1])
-                if diagonal:
+                if A.q is not None:
                     lin += (mp(A.q[i, k, 0]) * mp(d[0]) ** 2 + mp(A.q[i, k, 1]) * mp(d[1]) ** 2) / 2
                 assert abs(vals[k] - lin) <= mp(A.e[i, k])
 
@@ -508,17 +514,8 @@ def test_taylor_model_contracted_through_a_source_encloses_values_mpmath(diagona
         d0f1, d1f1 = mpmath.cos(x0) * mpmath.sin(x1), mpmath.sin(x0) * mpmath.cos(x1)
         return [d0f0 + d1f1 / 2, -d1f0, d0f1 / 2 - d1f1 / 2 + d1f0]
 
-    vertices = [np.array(v, float) for v in itertools.product((-1, 1), repeat=2)]
-    for i in range(30):
-        for u in [rng.uniform(-1, 1, 2) for _ in range(15)] + vertices:
-            d = rad[i] * u
-            vals = ref(mp(c[i, 0] + d[0]), mp(c[i, 1] + d[1]))
-            for k in range(3):
-                lin = (mp(A.c[i, k]) + mp(A.g[i, k, 0]) * mp(d[0]) + mp(A.g[i, k, 1]) * mp(d[1])
-                       + mp(A.h[i, k, 0, 1]) * mp(d[0]) * mp(d[1]))
-                if diagonal:
-                    lin += (mp(A.q[i, k, 0]) * mp(d[0]) ** 2 + mp(A.q[i, k, 1]) * mp(d[1]) ** 2) / 2
-                assert abs(vals[k] - lin) <= mp(A.e[i, k])
+    assert A.h is not None and (A.q is not None) == diagonal
+    _assert_encloses_2d(A, c, rad, ref, rng)
 
 
 def test_contract_through_rejects_mismatched_terms_and_sources() -> None:
