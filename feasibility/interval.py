@@ -1637,7 +1637,7 @@ class TrigPolynomial:
         :math:`(1 + \\gamma_s) K^s`.
         """
         weights, axes, outputs = (np.asarray(a) for a in (weights, axes, outputs))
-        if weights.shape != (self.m, weights.shape[1]) or axes.shape != weights.shape or outputs.shape != weights.shape:
+        if weights.ndim != 2 or weights.shape[0] != self.m or axes.shape != weights.shape or outputs.shape != weights.shape:
             raise ValueError(f"weights, axes and outputs must all be ({self.m}, T); got "
                              f"{weights.shape}, {axes.shape}, {outputs.shape}")
         if list(source.dims) != list(self.dims) or list(source.K) != list(self.K):
@@ -1686,12 +1686,12 @@ class TrigPolynomial:
                 unit = np.eye(self.d, dtype=int)
                 errs = {}
                 for beta, r in own.items():
+                    shifted = [tuple(np.array(beta) + unit[a]) for a in range(self.d)]
+                    # (d, ms): the bound of each first derivative of each source output at beta
+                    per = factor * np.stack([smag[b] for b in shifted]) + np.stack([sleft[b] for b in shifted])
                     e = r.copy()
                     for t in range(w.shape[1]):
-                        shifted = [tuple(np.array(beta) + unit[a]) for a in range(self.d)]
-                        K = np.stack([smag[b] for b in shifted])  # (d, ms)
-                        L = np.stack([sleft[b] for b in shifted])
-                        e = e + np.abs(w[:, t]) * (factor * K[axes[:, t], outputs[:, t]] + L[axes[:, t], outputs[:, t]])
+                        e = e + np.abs(w[:, t]) * per[axes[:, t], outputs[:, t]]
                     errs[beta] = SAFE * e + TINY
                 self._errors_cache[order] = errs
         return self._errors_cache[order]
