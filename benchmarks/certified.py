@@ -40,7 +40,8 @@ from feasibility.dynamics import Dynamics
 from feasibility.paper.boxes import box_for
 from feasibility.robot import Robot
 
-CHECKPOINTS_S = (3, 10, 30, 60, 120, 300)
+#: Times of the table's columns [s]; those past the longest budget are left out
+CHECKPOINTS_S = (3, 10, 30, 60, 120, 300, 600, 1200, 3600)
 QUANTITIES = ("G_max", "M_max", "C_max", "M_min")
 #: Settings of each method name
 METHODS = {
@@ -63,6 +64,11 @@ def gap_at(history: tuple[tuple[float, float], ...], t: float) -> float | None:
         if ts <= t:
             best = gap
     return best
+
+
+def checkpoints(budget_s: float) -> tuple[float, ...]:
+    """The columns of :data:`CHECKPOINTS_S` within a budget [s] (at least the first)."""
+    return tuple(t for t in CHECKPOINTS_S if t <= budget_s) or CHECKPOINTS_S[:1]
 
 
 def run_robot(name: str, budget_s: float, methods: list[str], witnesses_on: bool,
@@ -95,7 +101,7 @@ def run_robot(name: str, budget_s: float, methods: list[str], witnesses_on: bool
             # the search history starts after the set-up: shift it to the bound's wall time
             setup = b.time_s - (b.history[-1][0] if b.history else 0.0)
             hist = tuple((t + setup, g) for t, g in b.history)
-            gaps = [gap_at(hist, t) if t <= b.time_s + 1e-9 else None for t in CHECKPOINTS_S]
+            gaps = [gap_at(hist, t) if t <= b.time_s + 1e-9 else None for t in checkpoints(budget_s)]
             rows.append((robot.name, quantity, label, gaps, b.gap, b.enclosure, b.time_s, b.converged, b.boxes))
             print(f"  {quantity} {label}: enclosure [{b.enclosure[0]:.6g}, {b.enclosure[1]:.6g}], gap {b.gap:.3g}, "
                   f"{b.boxes} boxes, {b.time_s:.1f} s (set-up {setup:.1f} s), target {TARGET_GAPS[quantity]:g} "
@@ -133,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.robots.split(","):
         rows += run_robot(name, args.budget_s, methods, not args.no_witnesses, bounds, processes)
     print()
-    head = "".join(f"{f'{t:g} s':>10s}" for t in CHECKPOINTS_S)
+    head = "".join(f"{f'{t:g} s':>10s}" for t in checkpoints(args.budget_s))
     print(f"{'robot':8s} {'bound':6s} {'method':26s}{head}{'final':>10s}  time [s]    boxes  enclosure")
     for robot, quantity, method, gaps, gap, enc, t, conv, boxes in rows:
         cells = "".join(f"{'-' if g is None else f'{g:.2e}':>10s}" for g in gaps)
