@@ -1916,7 +1916,9 @@ def _gap(lo: float, hi: float, kind: str) -> float:
     return float((hi - lo) / ref) if ref > 0 else math.inf
 
 
-def _run(problem: _Problem, budget_s: float, rel_gap: float, say: Callable[[str], None]) -> CertifiedBound:
+def _run(problem: _Problem, budget_s: float, rel_gap: float, say: Callable[[str], None],
+         setup_s: float = 0.0) -> CertifiedBound:
+    """The search of one bound within ``budget_s`` [s], of which ``setup_s`` went to building its problem."""
     quantity = problem.quantity
     roots = quantity.roots(problem.lo, problem.hi)
     starts = list(problem.starts)
@@ -1929,7 +1931,7 @@ def _run(problem: _Problem, budget_s: float, rel_gap: float, say: Callable[[str]
         quantity = _Folded(quantity, symmetry, symmetry.share(problem.lo, problem.hi))
         roots = [symmetry.reduced_box(lo, hi) for lo, hi in roots]
         starts = [symmetry.fold(x) for x in starts]
-    out = _branch_and_bound(quantity, roots, budget_s, rel_gap, starts, say)
+    out = _branch_and_bound(quantity, roots, max(budget_s - setup_s, 1e-3), rel_gap, starts, say)
     lo, hi = _enclosure(quantity.kind, out.lower, out.upper)
     sign = 1.0 if quantity.kind == "sup" else -1.0
     history = tuple((t, g) for t, g in out.history)
@@ -1938,12 +1940,14 @@ def _run(problem: _Problem, budget_s: float, rel_gap: float, say: Callable[[str]
     if lo > hi:  # the attained end was bounded more loosely than the proven end: both are sound
         lo, hi = hi, lo
     if not out.converged:
+        spent = f" ({setup_s:.1f} s of it building the models)" if setup_s >= 0.05 else ""
         notes.append(
-            f"time budget {budget_s:g} s ran out at relative gap {gap:.3g} > {rel_gap:g}: "
-            f"the proven end is still a rigorous bound, only loose"
+            f"time budget {budget_s:g} s{spent} ran out at relative gap {gap:.3g} > {rel_gap:g}: "
+            f"the proven end is still a rigorous bound, only loose (a larger budget narrows it)"
         )
         warnings.warn(
-            f"{quantity.name}: time budget {budget_s:g} s ran out at relative gap {gap:.3g} (asked {rel_gap:g}); "
+            f"{quantity.name}: time budget {budget_s:g} s{spent} ran out at relative gap {gap:.3g} "
+            f"(asked {rel_gap:g}); "
             f"the proven end {out.upper * sign:.6g} is still a rigorous bound. Give more --budget-s or a smaller box.",
             UserWarning,
             stacklevel=3,
@@ -2103,7 +2107,7 @@ def certify_bounds(
         start = time.perf_counter()
         problem = step()
         setup_s = time.perf_counter() - start
-        res = _run(problem, max(budget_s - setup_s, 1e-3), _rel_gap_of(rel_gap, name), say)
+        res = _run(problem, budget_s, _rel_gap_of(rel_gap, name), say, setup_s)
         out[name] = dataclasses.replace(res, time_s=time.perf_counter() - start)
     if "M_min" in out:
         out["m_max"] = _reciprocal("m_max", "sup", out["M_min"])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import re
 import time
 import warnings
 
@@ -745,3 +746,15 @@ def test_coriolis_slices_reference_agrees_with_bound_module_slices() -> None:
     S = np.array(coriolis_slices(dyn)(q)).reshape(n, n, n, order="F")  # (i, j, k)
     for k in range(n):
         np.testing.assert_allclose(S[:, :, k], np.array(dyn.C(q, np.eye(n)[k])), rtol=1e-12, atol=1e-12)
+
+
+def test_a_budget_spent_on_building_the_models_is_said_in_the_note() -> None:
+    # iiwa14's M_max builds the trigonometric form of M before its search (about a second here), which
+    # is charged to the budget: the note gives the budget as asked and what the building took of it
+    dyn = load_dynamics("iiwa14")
+    with pytest.warns(UserWarning, match=r"time budget 0\.3 s \([0-9.]+ s of it building the models\)"):
+        res = certify_bounds(dyn, budget_s=0.3, rel_gap=1e-9, names=("M_max",))
+    b = res["M_max"]
+    assert b.certified and not b.converged
+    assert re.search(r"time budget 0\.3 s \([0-9.]+ s of it building the models\) ran out", b.note)
+    assert "a larger budget narrows it" in b.note
