@@ -10,7 +10,6 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import re
 import time
 import warnings
 
@@ -29,6 +28,7 @@ from feasibility.certified import (
     _hopm,
     _vertex_offsets,
     _psd_part,
+    _run,
     _sextic_norm_upper,
     _tensor_majorant_norm,
     _unfold_norm_upper,
@@ -749,12 +749,13 @@ def test_coriolis_slices_reference_agrees_with_bound_module_slices() -> None:
 
 
 def test_a_budget_spent_on_building_the_models_is_said_in_the_note() -> None:
-    # iiwa14's M_max builds the trigonometric form of M before its search (about a second here), which
-    # is charged to the budget: the note gives the budget as asked and what the building took of it
+    # certify_bounds charges the building of a bound's models (the trigonometric form of M: seconds on a
+    # 7-joint arm, nothing once cached) to its budget and passes that time on; the note gives the budget as
+    # asked and what the building took of it. Given here, so the test does not depend on the cache.
     dyn = load_dynamics("iiwa14")
-    with pytest.warns(UserWarning, match=r"time budget 0\.3 s \([0-9.]+ s of it building the models\)"):
-        res = certify_bounds(dyn, budget_s=0.3, rel_gap=1e-9, names=("M_max",))
-    b = res["M_max"]
+    problem = _Builder(dyn, box_for(dyn.robot), None, CertifySettings(), lambda msg: None).eigen(True)
+    with pytest.warns(UserWarning, match=r"time budget 0\.3 s \(0\.2 s of it building the models\)"):
+        b = _run(problem, 0.3, 1e-9, lambda msg: None, setup_s=0.2)
     assert b.certified and not b.converged
-    assert re.search(r"time budget 0\.3 s \([0-9.]+ s of it building the models\) ran out", b.note)
+    assert "time budget 0.3 s (0.2 s of it building the models) ran out" in b.note
     assert "a larger budget narrows it" in b.note
