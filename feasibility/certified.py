@@ -1409,8 +1409,7 @@ def _christoffel(tpM: TrigPolynomial, n: int, through: bool = True) -> tuple[Tri
     dM = {q: tpM.derivative(a) for q, a in pos.items()}
     zero = np.zeros(tpM.mid.shape[1:])
 
-    def term(m: int, a: int, b: int) -> tuple[np.ndarray, np.ndarray, float]:
-        o = tri[a, b]
+    def term(m: int, o: int) -> tuple[np.ndarray, np.ndarray, float]:
         if m in dM:
             return dM[m].mid[o], dM[m].rad[o], float(dM[m].tau[o])
         # a joint the kept polynomial does not depend on: only the dropped part varies with it
@@ -1422,12 +1421,13 @@ def _christoffel(tpM: TrigPolynomial, n: int, through: bool = True) -> tuple[Tri
     for i in range(n):
         for j in range(n):
             for k in range(j, n):
-                (A, rA, tA), (B, rB, tB), (Cm, rC, tC) = term(k, i, j), term(j, i, k), term(i, j, k)
+                # Gamma_ijk = (d_k M_ij + d_j M_ik - d_i M_jk) / 2: (weight, derivative axis, entry of M)
+                terms = ((0.5, k, tri[i, j]), (0.5, j, tri[i, k]), (-0.5, i, tri[j, k]))
+                (A, rA, tA), (B, rB, tB), (Cm, rC, tC) = (term(m, o) for _, m, o in terms)
                 keys.append((i, j, k))
                 mids.append(0.5 * ((A + B) - Cm))
                 rads.append(SAFE * (0.5 * (rA + rB + rC) + _U * (np.abs(A) + np.abs(B) + np.abs(Cm))) + TINY)
                 taus.append(SAFE * 0.5 * (tA + tB + tC) + TINY)
-                terms = ((0.5, k, tri[i, j]), (0.5, j, tri[i, k]), (-0.5, i, tri[j, k]))
                 weights.append([wt if m in pos else 0.0 for wt, m, _ in terms])
                 axes.append([pos.get(m, 0) for _, m, _ in terms])
                 outputs.append([o for _, _, o in terms])
