@@ -47,12 +47,6 @@ METHODS = {"default": CertifySettings(symmetries=False), "centred": CertifySetti
 BOUNDS = ("M_min", "M_max", "C_max", "G_max")
 
 
-def _problem(builder: _Builder, bound: str):
-    if bound in ("M_min", "M_max"):
-        return builder.eigen(bound == "M_max")
-    return builder.coriolis() if bound == "C_max" else builder.gravity()
-
-
 def run_robot(name: str, bound: str, radii: list[float], boxes: int, seed: int) -> list[tuple]:
     """Rows ``(robot, method, radius, median bound, reference value, share set aside, boxes of that size)``."""
     robot = Robot.from_name(name)
@@ -65,7 +59,7 @@ def run_robot(name: str, bound: str, radii: list[float], boxes: int, seed: int) 
     rows = []
     methods = list(METHODS) if bound in ("M_min", "M_max") else ["default"]
     for method in methods:
-        problem = _problem(_Builder(dyn, box, None, METHODS[method], lambda msg: None), bound)
+        problem = _Builder(dyn, box, None, METHODS[method], lambda msg: None).problem(bound)
         quantity = problem.quantity
         roots = quantity.roots(problem.lo, problem.hi)
         if len(roots) != 1 or quantity.d != problem.lo.size:

@@ -1839,6 +1839,12 @@ class _Builder:
         self.say(f"certifying {name} over {emb.d} joints")
         return self._problem(_Eigen(model, emb, self.settings, fM, n, largest), name, self.inv_note, form)
 
+    def problem(self, name: str) -> _Problem:
+        """The search of the bound ``name`` (``"M_max"``, ``"M_min"``, ``"C_max"`` or ``"G_max"``)."""
+        if name in ("M_max", "M_min"):
+            return self.eigen(name == "M_max")
+        return self.coriolis() if name == "C_max" else self.gravity()
+
     def gravity(self) -> _Problem:
         """The search of :math:`\\|G(q)\\|_2`."""
         fG = ca.Function("G", [self.q], [self.dyn.G(self.q)])
@@ -2094,18 +2100,12 @@ def certify_bounds(
     box = box if box is not None else dyn.robot.default_box()
     say = progress or (lambda msg: log.info(msg))
     build = _Builder(dyn, box, witnesses, s, say)
-    steps: dict[str, Callable[[], _Problem]] = {
-        "M_max": lambda: build.eigen(True),
-        "M_min": lambda: build.eigen(False),
-        "C_max": build.coriolis,
-        "G_max": build.gravity,
-    }
     out: dict[str, CertifiedBound] = {}
-    for name, step in steps.items():
+    for name in ("M_max", "M_min", "C_max", "G_max"):
         if name not in names:
             continue
         start = time.perf_counter()
-        problem = step()
+        problem = build.problem(name)
         setup_s = time.perf_counter() - start
         res = _run(problem, budget_s, _rel_gap_of(rel_gap, name), say, setup_s)
         out[name] = dataclasses.replace(res, time_s=time.perf_counter() - start)
